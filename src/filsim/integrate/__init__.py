@@ -1,0 +1,78 @@
+"""Time integrators behind one contract, chosen by name.
+
+Every method provides ``advance(y, t0, t1, h, rtol, atol, fparams, iparams,
+max_steps, counters) -> (status, h_next, t_reached)``: it integrates the
+packed model in place from ``t0`` to exactly ``t1`` (no interpolation, so
+period ends are hit exactly), adds its work to ``counters`` and returns the
+step size it would try next. ``METHODS`` maps the names a scene may use to
+:class:`Method` records.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from . import cash_karp, rosenbrock
+from ._common import COUNTER_NAMES, N_COUNTERS, STATUS_MESSAGES, STATUS_OK
+
+__all__ = ["METHODS", "Method", "get_method", "COUNTER_NAMES", "N_COUNTERS", "STATUS_MESSAGES", "STATUS_OK"]
+
+
+@dataclass(frozen=True)
+class Method:
+    """A registered integrator: its name, order, kind and ``advance`` function."""
+
+    name: str
+    order: int
+    implicit: bool
+    description: str
+    advance: Callable
+
+
+def _rosenbrock_method(tableau: rosenbrock.RosenbrockTableau, description: str) -> Method:
+    exponent = 1.0 / tableau.error_order
+    arrays = (
+        tableau.gamma,
+        tableau.a,
+        tableau.c,
+        tableau.m,
+        tableau.e,
+        tableau.alpha,
+        tableau.gamma_sum,
+        tableau.new_f,
+    )
+
+    def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
+        return rosenbrock.advance(
+            y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, *arrays, exponent
+        )
+
+    return Method(tableau.name, tableau.order, True, description, advance)
+
+
+METHODS: dict[str, Method] = {
+    "cash_karp": Method(
+        "cash_karp",
+        cash_karp.ORDER,
+        False,
+        "explicit adaptive Runge-Kutta, Cash-Karp 5(4) (the paper's method)",
+        cash_karp.advance,
+    ),
+    "rodas3": _rosenbrock_method(
+        rosenbrock.RODAS3, "Rosenbrock RODAS3, order 3, L-stable, banded Jacobian"
+    ),
+    "rodas4": _rosenbrock_method(
+        rosenbrock.RODAS4, "Rosenbrock RODAS4, order 4, L-stable, banded Jacobian"
+    ),
+}
+
+
+def get_method(name: str) -> Method:
+    """Return the registered method ``name`` or raise a ``ValueError`` listing the choices."""
+    try:
+        return METHODS[name]
+    except KeyError:
+        raise ValueError(
+            f"unknown integrator method {name!r}; choose one of {sorted(METHODS)}"
+        ) from None

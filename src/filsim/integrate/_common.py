@@ -1,0 +1,74 @@
+"""Pieces shared by the integrator kernels: error norm, step control, status codes.
+
+Counters are an int64 array laid out as ``COUNTER_NAMES``; every kernel adds
+to it in place so that one array accumulates a whole run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+COUNTER_NAMES = ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu", "n_solve")
+C_STEPS = 0
+C_REJECTED = 1
+C_RHS = 2
+C_JAC = 3
+C_LU = 4
+C_SOLVE = 5
+N_COUNTERS = len(COUNTER_NAMES)
+
+STATUS_OK = 0
+STATUS_MAX_STEPS = 1
+STATUS_STEP_COLLAPSE = 2
+STATUS_NOT_FINITE = 3
+STATUS_SINGULAR = 4
+STATUS_MESSAGES = {
+    STATUS_OK: "reached the end of the interval",
+    STATUS_MAX_STEPS: "exceeded the maximum number of steps",
+    STATUS_STEP_COLLAPSE: "step size collapsed below the round-off limit",
+    STATUS_NOT_FINITE: "state became non-finite (NaN or inf)",
+    STATUS_SINGULAR: "iteration matrix is singular",
+}
+
+# Step-size controller limits: keep the step change bounded so that one
+# unlucky error estimate cannot throw the step far away.
+SAFETY = 0.9
+FAC_MIN = 0.2
+FAC_MAX = 5.0
+
+
+@njit(cache=True)
+def error_norm(err, y_old, y_new, rtol, atol):
+    """RMS of ``err / (atol + rtol * max(|y_old|, |y_new|))`` (scipy/Hairer norm)."""
+    acc = 0.0
+    n = err.shape[0]
+    for k in range(n):
+        scale = atol + rtol * max(abs(y_old[k]), abs(y_new[k]))
+        e = err[k] / scale
+        acc += e * e
+    return np.sqrt(acc / n)
+
+
+@njit(cache=True)
+def all_finite(y):
+    """True when every entry of ``y`` is finite."""
+    for k in range(y.shape[0]):
+        if not np.isfinite(y[k]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def step_factor(err_norm, exponent):
+    """Multiplier for the next step from a scaled error norm."""
+    if err_norm == 0.0:
+        return FAC_MAX
+    fac = SAFETY * err_norm ** (-exponent)
+    return min(FAC_MAX, max(FAC_MIN, fac))
+
+
+@njit(cache=True)
+def min_step(t):
+    """Smallest step that still changes ``t`` by more than round-off."""
+    return 16.0 * np.finfo(np.float64).eps * max(abs(t), 1.0)

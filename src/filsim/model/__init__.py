@@ -1,0 +1,1 @@
+"""Numba kernels of the filament model: forces, flow, right-hand side, Jacobian."""

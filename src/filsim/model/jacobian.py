@@ -1,0 +1,162 @@
+"""Analytic banded Jacobian ``df/dR`` of the local-drag right-hand side.
+
+With interleaved coordinates, bead ``i`` interacts with beads ``i-2 .. i+2``,
+so the Jacobian has lower and upper bandwidth ``3 * dim - 1`` (5 in 2-D,
+8 in 3-D). Band storage is row-major: ``jac[r, half + c - r]`` holds
+``df_r / dR_c`` for ``|c - r| <= half``; arrays may be wider than
+``2 * half + 1`` (the LU factorisation needs room for fill-in), and only the
+columns ``0 .. 2 * half`` are written.
+
+The Hessian of the elastic energy is assembled from per-joint and per-bond
+second derivatives with respect to bond vectors ``b`` (``u = b/|b|``,
+``P = I - u u^T``):
+
+* bending joint ``E = k_bend (1 - u . v)`` between bonds ``b1`` (``u``) and
+  ``b2`` (``v``)::
+
+      d2E/db1 db1 = k_bend/l1^2 [ (u.v) P1 + u (P1 v)^T + (P1 v) u^T ]
+      d2E/db1 db2 = -k_bend/(l1 l2) P1 P2
+      d2E/db2 db2 = k_bend/l2^2 [ (u.v) P2 + v (P2 u)^T + (P2 u) v^T ]
+
+* stretching bond ``S = k_stretch/2 (l - a)^2``::
+
+      d2S/db db = k_stretch [ (a/l) u u^T + (1 - a/l) I ]
+
+and mapped to beads with ``b_i = R_{i+1} - R_i``. The flow adds
+``d(U_x)/dy = gdot(t)`` on each bead's diagonal block.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .forces import bond_geometry
+from .rhs import FLOW_NONE, I_DIM, I_FLOW, I_NBEADS, P_KBEND, P_KSTRETCH, P_MU0, P_REST, shear_rate_at
+
+
+def half_bandwidth(dim: int) -> int:
+    """Lower (= upper) bandwidth of the Jacobian for ``dim`` components."""
+    return 3 * dim - 1
+
+
+@njit(cache=True)
+def _add_block(jac, half, dim, bead_row, bead_col, scale, block):
+    """Add ``scale * block`` (dim x dim) to the (bead_row, bead_col) block."""
+    for a in range(dim):
+        r = dim * bead_row + a
+        for b in range(dim):
+            c = dim * bead_col + b
+            jac[r, half + c - r] += scale * block[a, b]
+
+
+@njit(cache=True)
+def jacobian_band(t, positions, fparams, iparams, jac):
+    """Write ``df/dR`` of :func:`filsim.model.rhs.rhs` into band storage ``jac``."""
+    n_beads = iparams[I_NBEADS]
+    dim = iparams[I_DIM]
+    half = 3 * dim - 1
+    n = n_beads * dim
+    for r in range(n):
+        for k in range(2 * half + 1):
+            jac[r, k] = 0.0
+    mu0 = fparams[P_MU0]
+    k_bend = fparams[P_KBEND]
+    k_stretch = fparams[P_KSTRETCH]
+    rest = fparams[P_REST]
+    unit_bonds = np.empty((n_beads - 1, dim))
+    bond_lengths = np.empty(n_beads - 1)
+    bond_geometry(positions, n_beads, dim, unit_bonds, bond_lengths)
+
+    # The Jacobian is -mu0 times the Hessian; each energy term contributes
+    # blocks M_rs (bond r, bond s) that map to beads through the signs
+    # db_i/dR_i = -I and db_i/dR_{i+1} = +I.
+    hess = np.empty((dim, dim))
+    for i in range(n_beads - 1):
+        ratio = rest / bond_lengths[i]
+        for a in range(dim):
+            for b in range(dim):
+                val = ratio * unit_bonds[i, a] * unit_bonds[i, b]
+                if a == b:
+                    val += 1.0 - ratio
+                hess[a, b] = k_stretch * val
+        _add_block(jac, half, dim, i, i, -mu0, hess)
+        _add_block(jac, half, dim, i + 1, i + 1, -mu0, hess)
+        _add_block(jac, half, dim, i, i + 1, mu0, hess)
+        _add_block(jac, half, dim, i + 1, i, mu0, hess)
+
+    proj_u = np.empty((dim, dim))
+    proj_v = np.empty((dim, dim))
+    pu_v = np.empty(dim)
+    pv_u = np.empty(dim)
+    h11 = np.empty((dim, dim))
+    h12 = np.empty((dim, dim))
+    h21 = np.empty((dim, dim))
+    h22 = np.empty((dim, dim))
+    sign = np.empty((2, 3))
+    sign[0, 0] = -1.0
+    sign[0, 1] = 1.0
+    sign[0, 2] = 0.0
+    sign[1, 0] = 0.0
+    sign[1, 1] = -1.0
+    sign[1, 2] = 1.0
+    local = np.empty((dim, dim))
+    for j in range(1, n_beads - 1):
+        l1 = bond_lengths[j - 1]
+        l2 = bond_lengths[j]
+        dot = 0.0
+        for c in range(dim):
+            dot += unit_bonds[j - 1, c] * unit_bonds[j, c]
+        for a in range(dim):
+            ua = unit_bonds[j - 1, a]
+            va = unit_bonds[j, a]
+            pu_v[a] = va - dot * ua
+            pv_u[a] = ua - dot * va
+            for b in range(dim):
+                delta = 1.0 if a == b else 0.0
+                proj_u[a, b] = delta - ua * unit_bonds[j - 1, b]
+                proj_v[a, b] = delta - va * unit_bonds[j, b]
+        for a in range(dim):
+            ua = unit_bonds[j - 1, a]
+            va = unit_bonds[j, a]
+            for b in range(dim):
+                ub = unit_bonds[j - 1, b]
+                vb = unit_bonds[j, b]
+                h11[a, b] = k_bend / (l1 * l1) * (dot * proj_u[a, b] + ua * pu_v[b] + pu_v[a] * ub)
+                h22[a, b] = k_bend / (l2 * l2) * (dot * proj_v[a, b] + va * pv_u[b] + pv_u[a] * vb)
+                acc = 0.0
+                for c in range(dim):
+                    acc += proj_u[a, c] * proj_v[c, b]
+                h12[a, b] = -k_bend / (l1 * l2) * acc
+        for a in range(dim):
+            for b in range(dim):
+                h21[a, b] = h12[b, a]
+        # beads j-1, j, j+1 are local indices 0, 1, 2
+        for p in range(3):
+            for q in range(3):
+                for a in range(dim):
+                    for b in range(dim):
+                        local[a, b] = (
+                            sign[0, p] * sign[0, q] * h11[a, b]
+                            + sign[0, p] * sign[1, q] * h12[a, b]
+                            + sign[1, p] * sign[0, q] * h21[a, b]
+                            + sign[1, p] * sign[1, q] * h22[a, b]
+                        )
+                _add_block(jac, half, dim, j - 1 + p, j - 1 + q, -mu0, local)
+
+    flow_kind = iparams[I_FLOW]
+    if flow_kind != FLOW_NONE:
+        gdot = shear_rate_at(t, fparams, flow_kind)
+        for i in range(n_beads):
+            r = dim * i
+            jac[r, half + 1] += gdot
+
+
+@njit(cache=True)
+def band_to_dense(jac, n, half):
+    """Dense copy of a band matrix (for tests and small problems)."""
+    dense = np.zeros((n, n))
+    for r in range(n):
+        for c in range(max(0, r - half), min(n, r + half + 1)):
+            dense[r, c] = jac[r, half + c - r]
+    return dense

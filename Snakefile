@@ -1,0 +1,17 @@
+# filsim: reproduce "Flexible filament in time-periodic viscous flow: shape
+# chaos and period three". Run `snakemake --cores all` for the paper, or add
+# `--configfile config/smoke.yaml` for the tiny end-to-end check.
+
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/figures.smk"
+
+
+rule all:
+    input:
+        get_final_output(),
+    default_target: True

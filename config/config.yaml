@@ -1,0 +1,42 @@
+# filsim: the paper's configuration (table I and the grids of figs. 2 and 4).
+# Units are the paper's: length, time and energy units in which L = 1.28,
+# eta = 10, S = 2. Every key is checked against
+# workflow/schemas/config.schema.yaml; scene keys against filsim.scene.
+
+scene:
+  filament:
+    n_beads: 256          # N, number of beads
+    length: 1.28          # L, contour length [length]
+    bead_diameter: 0.005  # d [length]; the rest bond length is a = L/(N-1) = 0.00502
+    K: 16                 # H a^2 / B, stretching-to-bending ratio (penalty inextensibility)
+    dim: 2                # planar filament, as in the paper
+  fluid:
+    viscosity: 10         # eta [energy time / length^3]; drag mobility 1/(3 pi eta d)
+    drag: local           # local isotropic drag (the paper's model)
+  flow:
+    kind: periodic_shear  # U0 = S sin(omega t) y x_hat
+    shear_rate: 2         # S [1/time]
+  initial:
+    kind: straight        # along y, centred on the origin
+    perturbation:
+      mode: 1             # x displacement amplitude * L * sin(mode pi s / L) seeds buckling
+      amplitude: 1.0e-4   # relative to L
+      noise: 0.0          # Gaussian noise std relative to L (seeded)
+      seed: 0
+  integrator:
+    method: rodas4        # see `filsim methods`
+    rtol: 1.0e-6          # relative tolerance
+    atol: 1.0e-6          # absolute tolerance [length]
+
+grid:
+  # table II rows (elasto-viscous number 8 pi eta S L^4 / B)
+  mubar: [3.35e4, 4.47e4, 6.67e4, 9.57e4, 1.67e5, 2.23e5, 3.35e5, 4.47e5,
+          6.70e5, 9.57e5, 1.67e6, 2.23e6, 3.34e6, 6.67e6, 1.67e7, 3.35e7]
+  # table II columns (omega / S)
+  sigma: [0.75, 1.0, 1.25]
+
+runs:
+  periods: 2              # shear periods per grid point
+
+figures:
+  max_shapes: 6           # period ends drawn per shapes figure

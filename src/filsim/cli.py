@@ -1,0 +1,169 @@
+"""Command line: ``filsim simulate | plot | methods``.
+
+Run ``filsim simulate --help`` for the options. Every command validates its
+input before computing and exits with status 2 and a message naming the bad
+key for bad input, 1 when a simulation fails (the partial run is still
+written, with ``status`` and ``status_message`` attributes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .scene import SceneError, load_scene, parse_override
+
+SIMULATE_HELP = """\
+Simulate a filament in viscous shear flow and write a NetCDF run file.
+
+The scene (what to simulate) comes from --scene FILE (YAML with sections
+filament, fluid, flow, initial, integrator, record), the paper's defaults
+otherwise, then --set overrides, then the shortcuts below. The output holds
+the stroboscopic states (bead positions at every period end t = nT), their
+curvature kappa(s), Theta, energies, length and a self-crossing flag, with
+every scene parameter, the integrator's counters and the code's versions as
+attributes.
+
+examples:
+  filsim simulate --mubar 3.35e5 --sigma 1 --periods 2 -o run.nc
+  filsim simulate --scene my.yaml --set flow.sigma=0.75 --set record.samples_per_period=8 -o r.nc
+  filsim simulate --initial run.nc --periods 100 -o continued.nc
+"""
+
+
+def _add_simulate(sub) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="simulate one scene and write a NetCDF run",
+        description=SIMULATE_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--scene", metavar="FILE", help="scene YAML file (default: paper defaults)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="override a scene key, e.g. flow.sigma=0.75 (repeatable)",
+    )
+    p.add_argument("--mubar", type=float, help="elasto-viscous number 8 pi eta S L^4 / B")
+    p.add_argument("--sigma", type=float, help="dimensionless frequency omega / S")
+    p.add_argument("--n-beads", type=int, help="number of beads N")
+    p.add_argument("--periods", type=int, help="number of shear periods to run")
+    p.add_argument("--method", metavar="NAME", help="integrator (see `filsim methods`)")
+    p.add_argument("--rtol", type=float, help="relative tolerance")
+    p.add_argument("--atol", type=float, help="absolute tolerance [length]")
+    p.add_argument("--initial", metavar="FILE", help="initial shape: CSV i,x,y[,z] or a run .nc")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.nc", help="output NetCDF file")
+    p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+
+
+def _scene_from_args(args):
+    overrides = dict(parse_override(text) for text in args.overrides)
+    shortcuts = {
+        "filament.mubar": args.mubar,
+        "flow.sigma": args.sigma,
+        "filament.n_beads": args.n_beads,
+        "record.periods": args.periods,
+        "integrator.method": args.method,
+        "integrator.rtol": args.rtol,
+        "integrator.atol": args.atol,
+    }
+    overrides.update({k: v for k, v in shortcuts.items() if v is not None})
+    if args.initial:
+        overrides["initial.kind"] = "file"
+        overrides["initial.file"] = args.initial
+    return load_scene(args.scene, overrides)
+
+
+def _cmd_simulate(args) -> int:
+    from .io import run_to_dataset, write_dataset
+    from .simulate import SimulationError, simulate
+
+    scene = _scene_from_args(args)
+    out = Path(args.output)
+    if not args.quiet:
+        d = scene.derived()
+        print(
+            f"filsim: N={scene.filament.n_beads} mubar={d.mubar:.4g} sigma={scene.flow.sigma:g} "
+            f"T={d.period:.4g} periods={scene.record.periods} method={scene.integrator.method} "
+            f"rtol={scene.integrator.rtol:g} atol={scene.integrator.atol:g}",
+            file=sys.stderr,
+        )
+    try:
+        result = simulate(scene, progress=not (args.no_progress or args.quiet))
+    except SimulationError as err:
+        write_dataset(run_to_dataset(err.result), out)
+        print(f"filsim: simulation failed: {err}; partial run written to {out}", file=sys.stderr)
+        return 1
+    write_dataset(run_to_dataset(result), out)
+    if not args.quiet:
+        per = result.wall_time_s / max(scene.record.periods, 1)
+        print(
+            f"filsim: wrote {out} ({result.counters['n_steps']} steps, "
+            f"{result.counters['n_rejected']} rejected, {result.wall_time_s:.3g} s, "
+            f"{per:.3g} s/period)",
+            file=sys.stderr,
+        )
+    return 0
+
+
+def _add_plot(sub) -> None:
+    p = sub.add_parser(
+        "plot",
+        help="figure of a run: shapes at period ends and kappa(s)",
+        description="Plot filament shapes at several period ends and their curvature kappa(s).",
+    )
+    p.add_argument("run", metavar="RUN.nc", help="a run written by `filsim simulate`")
+    p.add_argument("-o", "--output", required=True, metavar="FIG.png", help="PNG/PDF to write")
+    p.add_argument("--max-shapes", type=int, default=6, help="number of period ends to show")
+
+
+def _cmd_plot(args) -> int:
+    from .io import read_run
+    from .plots import run_shapes_figure, save_figure
+
+    ds = read_run(args.run)
+    fig = run_shapes_figure(ds, max_shapes=args.max_shapes)
+    save_figure(fig, args.output)
+    return 0
+
+
+def _cmd_methods(args) -> int:
+    from .integrate import METHODS
+
+    for m in METHODS.values():
+        print(f"{m.name:12s} order {m.order}  {'implicit' if m.implicit else 'explicit'}  {m.description}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="filsim",
+        description="Flexible filament in time-periodic viscous shear flow.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_simulate(sub)
+    _add_plot(sub)
+    sub.add_parser("methods", help="list the integrators")
+    return parser
+
+
+COMMANDS = {"simulate": _cmd_simulate, "plot": _cmd_plot, "methods": _cmd_methods}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except (SceneError, FileNotFoundError, ValueError) as err:
+        print(f"filsim: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,476 @@
+"""Scenes: frozen, validated descriptions of what to simulate.
+
+A scene has six sections (filament, fluid, flow, initial, integrator,
+record). It loads from nested dictionaries or YAML, accepts dotted overrides
+(``flow.sigma=0.75``), rejects unknown keys and out-of-range values with a
+message naming the key, and converts between the paper's dimensionless
+groups and dimensional model parameters in one place (:meth:`Scene.derived`).
+
+Units are those of the paper (table I); any consistent set works. The
+defaults are the paper's: N = 256, L = 1.28, d = 0.005, eta = 10, S = 2,
+K = 16, with mubar = 3.35e5 and sigma = 1 as a representative point.
+
+Conventions that matter for reproducing the paper:
+
+* ``mubar = 8 pi eta S L^4 / B`` (paper eq. 9a); give either ``mubar`` or
+  ``bending_modulus`` and the other is derived.
+* ``K = H a^2 / B`` (paper eq. 9c), so ``H = K B / a^2`` with ``a = L/(N-1)``.
+  The authors' code used ``H = 16 B / d^2``, which differs by 0.8 % at the
+  paper's parameters.
+* The bending energy is ``(B/a) sum (1 - cos(angle))``: see
+  :mod:`filsim.model.forces` for why this, not the paper's printed form.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .integrate import METHODS
+from .model.rhs import DRAG_KINDS, FLOW_KINDS, N_FPARAMS, N_IPARAMS
+
+OBSERVABLES = (
+    "curvature",
+    "theta",
+    "energy",
+    "length",
+    "end_to_end",
+    "self_crossing",
+)
+
+
+class SceneError(ValueError):
+    """A scene key has a bad value; the message names the key, value and what is allowed."""
+
+
+def _fail(key: str, value: Any, allowed: str) -> None:
+    raise SceneError(f"{key} = {value!r}: {allowed}")
+
+
+def _check_number(key, value, *, minimum=None, exclusive_minimum=None, maximum=None, integer=False):
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        _fail(key, value, "must be a number")
+    if integer and float(value) != int(value):
+        _fail(key, value, "must be an integer")
+    if not math.isfinite(float(value)):
+        _fail(key, value, "must be finite")
+    if exclusive_minimum is not None and not value > exclusive_minimum:
+        _fail(key, value, f"must be > {exclusive_minimum}")
+    if minimum is not None and value < minimum:
+        _fail(key, value, f"must be >= {minimum}")
+    if maximum is not None and value > maximum:
+        _fail(key, value, f"must be <= {maximum}")
+
+
+@dataclass(frozen=True)
+class Filament:
+    """The bead-spring filament.
+
+    n_beads: number of beads N (>= 3). length: contour length L [length].
+    bead_diameter: d [length], at most the rest bond length a = L/(N-1).
+    mubar: elasto-viscous number 8 pi eta S L^4 / B (or give bending_modulus).
+    bending_modulus: B [energy length]. K: stretching-to-bending ratio H a^2/B.
+    dim: 2 (planar, the paper) or 3.
+    """
+
+    n_beads: int = 256
+    length: float = 1.28
+    bead_diameter: float = 0.005
+    mubar: float | None = 3.35e5
+    bending_modulus: float | None = None
+    K: float = 16.0
+    dim: int = 2
+
+    def validate(self) -> None:
+        _check_number("filament.n_beads", self.n_beads, minimum=3, integer=True)
+        _check_number("filament.length", self.length, exclusive_minimum=0)
+        _check_number("filament.bead_diameter", self.bead_diameter, exclusive_minimum=0)
+        if (self.mubar is None) == (self.bending_modulus is None):
+            _fail(
+                "filament.mubar",
+                self.mubar,
+                "give exactly one of filament.mubar and filament.bending_modulus "
+                f"(bending_modulus = {self.bending_modulus!r})",
+            )
+        if self.mubar is not None:
+            _check_number("filament.mubar", self.mubar, exclusive_minimum=0)
+        if self.bending_modulus is not None:
+            _check_number("filament.bending_modulus", self.bending_modulus, exclusive_minimum=0)
+        _check_number("filament.K", self.K, exclusive_minimum=0)
+        if self.dim not in (2, 3) or isinstance(self.dim, bool):
+            _fail("filament.dim", self.dim, "must be 2 or 3")
+        rest = self.length / (self.n_beads - 1)
+        if self.bead_diameter > rest * (1 + 1e-12):
+            _fail(
+                "filament.bead_diameter",
+                self.bead_diameter,
+                f"must not exceed the rest bond length a = L/(N-1) = {rest:.6g} "
+                "(beads would overlap); lower n_beads or bead_diameter",
+            )
+
+
+@dataclass(frozen=True)
+class Fluid:
+    """The fluid. viscosity: eta [energy time / length^3]. drag: 'local' (isotropic)."""
+
+    viscosity: float = 10.0
+    drag: str = "local"
+
+    def validate(self) -> None:
+        _check_number("fluid.viscosity", self.viscosity, exclusive_minimum=0)
+        if self.drag not in DRAG_KINDS:
+            _fail("fluid.drag", self.drag, f"must be one of {sorted(DRAG_KINDS)}")
+
+
+@dataclass(frozen=True)
+class Flow:
+    """Background shear U0 = gdot(t) y x_hat.
+
+    kind: 'periodic_shear' (gdot = S sin(omega t), the paper), 'steady_shear'
+    (gdot = S) or 'none'. shear_rate: S [1/time]. sigma: omega/S; the period
+    T = 2 pi/omega is also the sampling interval for the other kinds.
+    """
+
+    kind: str = "periodic_shear"
+    shear_rate: float = 2.0
+    sigma: float = 1.0
+
+    def validate(self) -> None:
+        if self.kind not in FLOW_KINDS:
+            _fail("flow.kind", self.kind, f"must be one of {sorted(FLOW_KINDS)}")
+        _check_number("flow.shear_rate", self.shear_rate, exclusive_minimum=0)
+        _check_number("flow.sigma", self.sigma, exclusive_minimum=0)
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """Seed of buckling on a straight filament (a straight one stays straight).
+
+    Displacement normal to the filament, in the flow plane:
+    ``amplitude * L * sin(mode * pi * s / L)``, plus Gaussian noise of standard
+    deviation ``noise * L`` on every coordinate (drawn with ``seed``).
+    In 3-D, ``out_of_plane`` adds ``out_of_plane * L * sin(mode pi s/L)`` along z.
+    """
+
+    mode: int = 1
+    amplitude: float = 1e-4
+    noise: float = 0.0
+    out_of_plane: float = 0.0
+    seed: int = 0
+
+    def validate(self) -> None:
+        _check_number("initial.perturbation.mode", self.mode, minimum=0, integer=True)
+        _check_number("initial.perturbation.amplitude", self.amplitude)
+        _check_number("initial.perturbation.noise", self.noise, minimum=0)
+        _check_number("initial.perturbation.out_of_plane", self.out_of_plane)
+        _check_number("initial.perturbation.seed", self.seed, minimum=0, integer=True)
+
+
+@dataclass(frozen=True)
+class Initial:
+    """Initial shape: 'straight' (along y, centred on the origin, perturbed) or 'file'.
+
+    file: CSV with columns i,x,y[,z] or a filsim NetCDF (its last period end).
+    """
+
+    kind: str = "straight"
+    file: str | None = None
+    perturbation: Perturbation = field(default_factory=Perturbation)
+
+    def validate(self) -> None:
+        if self.kind not in ("straight", "file"):
+            _fail("initial.kind", self.kind, "must be 'straight' or 'file'")
+        if self.kind == "file":
+            if not self.file:
+                _fail("initial.file", self.file, "a path is required when initial.kind = 'file'")
+            if not Path(self.file).is_file():
+                _fail("initial.file", self.file, "file does not exist")
+        self.perturbation.validate()
+
+
+@dataclass(frozen=True)
+class Integrator:
+    """Time integration. method: a name in filsim.integrate.METHODS.
+
+    rtol, atol: tolerances of the mixed error norm (atol in length units).
+    max_steps: limit on steps per sampling interval; first_step: 0 picks one.
+    """
+
+    method: str = "rodas4"
+    rtol: float = 1e-6
+    atol: float = 1e-6
+    max_steps: int = 100_000_000
+    first_step: float = 0.0
+
+    def validate(self) -> None:
+        if self.method not in METHODS:
+            _fail("integrator.method", self.method, f"must be one of {sorted(METHODS)}")
+        _check_number("integrator.rtol", self.rtol, minimum=1e-14, maximum=0.1)
+        _check_number("integrator.atol", self.atol, exclusive_minimum=0)
+        _check_number("integrator.max_steps", self.max_steps, minimum=1, integer=True)
+        _check_number("integrator.first_step", self.first_step, minimum=0)
+
+
+@dataclass(frozen=True)
+class Record:
+    """What to record. periods: number of periods P to run. samples_per_period:
+    extra samples m inside each period (0: period ends only). observables: the
+    subset of filsim.scene.OBSERVABLES to compute (positions are always kept).
+    """
+
+    periods: int = 2
+    samples_per_period: int = 0
+    observables: tuple[str, ...] = OBSERVABLES
+
+    def validate(self) -> None:
+        _check_number("record.periods", self.periods, minimum=0, integer=True)
+        _check_number("record.samples_per_period", self.samples_per_period, minimum=0, integer=True)
+        for name in self.observables:
+            if name not in OBSERVABLES:
+                _fail("record.observables", name, f"each must be one of {list(OBSERVABLES)}")
+
+
+SECTIONS = {
+    "filament": Filament,
+    "fluid": Fluid,
+    "flow": Flow,
+    "initial": Initial,
+    "integrator": Integrator,
+    "record": Record,
+}
+# Pairs where giving one key means the other is derived from it.
+_EXCLUSIVE = {("filament", "bending_modulus"): "mubar", ("filament", "mubar"): "bending_modulus"}
+
+
+@dataclass(frozen=True)
+class Derived:
+    """Dimensional model parameters derived from a scene (units as the scene)."""
+
+    rest_length: float  # a = L/(N-1)
+    bending_modulus: float  # B
+    mubar: float
+    stretch_modulus: float  # H = K B / a^2
+    mobility: float  # mu0 = 1/(3 pi eta d)
+    omega: float  # sigma * S
+    period: float  # T = 2 pi / omega
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated simulation scene; build with :func:`load_scene` or :meth:`from_dict`."""
+
+    filament: Filament = field(default_factory=Filament)
+    fluid: Fluid = field(default_factory=Fluid)
+    flow: Flow = field(default_factory=Flow)
+    initial: Initial = field(default_factory=Initial)
+    integrator: Integrator = field(default_factory=Integrator)
+    record: Record = field(default_factory=Record)
+
+    def __post_init__(self):
+        for name in SECTIONS:
+            getattr(self, name).validate()
+
+    # ---- conversions -------------------------------------------------
+    def derived(self) -> Derived:
+        fil, fluid, flow = self.filament, self.fluid, self.flow
+        rest = fil.length / (fil.n_beads - 1)
+        scale = 8.0 * math.pi * fluid.viscosity * flow.shear_rate * fil.length**4
+        if fil.mubar is not None:
+            mubar = float(fil.mubar)
+            bending = scale / mubar
+        else:
+            bending = float(fil.bending_modulus)
+            mubar = scale / bending
+        omega = flow.sigma * flow.shear_rate
+        return Derived(
+            rest_length=rest,
+            bending_modulus=bending,
+            mubar=mubar,
+            stretch_modulus=fil.K * bending / rest**2,
+            mobility=1.0 / (3.0 * math.pi * fluid.viscosity * fil.bead_diameter),
+            omega=omega,
+            period=2.0 * math.pi / omega,
+        )
+
+    def packed(self) -> tuple[np.ndarray, np.ndarray]:
+        """The model as ``(fparams, iparams)`` arrays for the kernels (filsim.model.rhs)."""
+        d = self.derived()
+        fparams = np.empty(N_FPARAMS)
+        fparams[:] = [
+            d.mobility,
+            d.bending_modulus / d.rest_length,
+            d.stretch_modulus / d.rest_length,
+            d.rest_length,
+            self.flow.shear_rate,
+            d.omega,
+        ]
+        iparams = np.empty(N_IPARAMS, dtype=np.int64)
+        iparams[:] = [
+            self.filament.n_beads,
+            self.filament.dim,
+            FLOW_KINDS[self.flow.kind],
+            DRAG_KINDS[self.fluid.drag],
+        ]
+        return fparams, iparams
+
+    # ---- dictionaries ------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def flat(self) -> dict[str, Any]:
+        """Flat ``section.key`` mapping of every parameter (for NetCDF attributes)."""
+        out: dict[str, Any] = {}
+
+        def walk(prefix, obj):
+            for key, val in obj.items():
+                name = f"{prefix}.{key}" if prefix else key
+                if isinstance(val, dict):
+                    walk(name, val)
+                else:
+                    out[name] = val
+
+        walk("", self.to_dict())
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any] | None) -> Scene:
+        data = data or {}
+        if not isinstance(data, dict):
+            raise SceneError(f"scene must be a mapping of sections, got {type(data).__name__}")
+        sections = {}
+        for name, value in data.items():
+            if name not in SECTIONS:
+                raise SceneError(f"{name}: unknown scene section; allowed: {sorted(SECTIONS)}")
+            if value is not None and not isinstance(value, dict):
+                raise SceneError(f"{name} = {value!r}: must be a mapping of keys")
+        for name, klass in SECTIONS.items():
+            sections[name] = _build_section(name, klass, data.get(name) or {})
+        return cls(**sections)
+
+    def replace(self, overrides: dict[str, Any]) -> Scene:
+        """A new scene with dotted-key overrides applied (``{'flow.sigma': 0.75}``)."""
+        data = self.to_dict()
+        for key, value in overrides.items():
+            _set_dotted(data, key, value)
+        return Scene.from_dict(data)
+
+
+def _build_section(prefix: str, klass, values: dict[str, Any]):
+    allowed = {f.name: f for f in dataclasses.fields(klass)}
+    kwargs = {}
+    given = set(values)
+    for key, value in values.items():
+        if key not in allowed:
+            raise SceneError(f"{prefix}.{key}: unknown key; allowed: {sorted(allowed)}")
+        if key == "perturbation":
+            value = _build_section(f"{prefix}.perturbation", Perturbation, value or {})
+        elif key == "observables":
+            if isinstance(value, str):
+                value = [value]
+            value = tuple(value)
+        kwargs[key] = value
+    for (section, key), other in _EXCLUSIVE.items():
+        if section == prefix and key in given and other not in given:
+            kwargs[other] = None
+    return klass(**kwargs)
+
+
+def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    if parts[0] not in SECTIONS:
+        raise SceneError(f"{key}: unknown scene section {parts[0]!r}; allowed: {sorted(SECTIONS)}")
+    node = data
+    for part in parts[:-1]:
+        if not isinstance(node.get(part), dict):
+            raise SceneError(f"{key}: {part!r} is not a section")
+        node = node[part]
+    leaf = parts[-1]
+    if leaf not in node:
+        raise SceneError(f"{key}: unknown key; allowed: {sorted(node)}")
+    node[leaf] = value
+    partner = _EXCLUSIVE.get((parts[0], leaf)) if len(parts) == 2 else None
+    if partner is not None and value is not None:
+        node[partner] = None
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse ``KEY=VALUE`` with VALUE read as YAML (numbers, lists, null, strings)."""
+    if "=" not in text:
+        raise SceneError(f"override {text!r}: expected KEY=VALUE, e.g. flow.sigma=0.75")
+    key, raw = text.split("=", 1)
+    value = yaml.safe_load(raw) if raw.strip() else None
+    return key.strip(), value
+
+
+def load_scene(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> Scene:
+    """Load a scene from a YAML file (or the defaults) and apply dotted overrides."""
+    data: dict[str, Any] = {}
+    if path is not None:
+        path = Path(path)
+        if not path.is_file():
+            raise SceneError(f"scene file {str(path)!r}: file does not exist")
+        loaded = yaml.safe_load(path.read_text())
+        data = loaded or {}
+    scene = Scene.from_dict(data)
+    return scene.replace(overrides) if overrides else scene
+
+
+def initial_positions(scene: Scene) -> np.ndarray:
+    """Bead positions (N, dim) at t = 0 for the scene's initial shape."""
+    fil = scene.filament
+    n, dim = fil.n_beads, fil.dim
+    if scene.initial.kind == "file":
+        positions = read_positions(scene.initial.file, dim)
+        if positions.shape[0] != n:
+            _fail(
+                "initial.file",
+                scene.initial.file,
+                f"holds {positions.shape[0]} beads but filament.n_beads = {n}",
+            )
+        return positions
+    pert = scene.initial.perturbation
+    arc = np.linspace(0.0, fil.length, n)
+    positions = np.zeros((n, dim))
+    positions[:, 1] = arc - 0.5 * fil.length
+    profile = np.sin(pert.mode * math.pi * arc / fil.length)
+    positions[:, 0] = pert.amplitude * fil.length * profile
+    if dim == 3:
+        positions[:, 2] = pert.out_of_plane * fil.length * profile
+    if pert.noise > 0:
+        rng = np.random.default_rng(pert.seed)
+        positions += pert.noise * fil.length * rng.standard_normal(positions.shape)
+    return positions
+
+
+def read_positions(path: str | Path, dim: int) -> np.ndarray:
+    """Bead positions (N, dim) from a CSV ``i,x,y[,z]`` or a filsim NetCDF file."""
+    path = Path(path)
+    if path.suffix in (".nc", ".nc4", ".cdf"):
+        from .io import read_run
+
+        ds = read_run(path)
+        positions = np.asarray(ds["position"].isel(strobe=-1).values)
+    else:
+        try:
+            table = np.loadtxt(path, delimiter=",", comments="#", ndmin=2)
+        except ValueError:
+            table = np.loadtxt(path, delimiter=",", comments="#", ndmin=2, skiprows=1)
+        if table.shape[1] not in (3, 4):
+            _fail("initial.file", str(path), "CSV must have columns i,x,y or i,x,y,z")
+        order = np.argsort(table[:, 0])
+        positions = table[order, 1:]
+    if positions.shape[1] < dim:
+        positions = np.hstack([positions, np.zeros((positions.shape[0], dim - positions.shape[1]))])
+    elif positions.shape[1] > dim:
+        if np.any(positions[:, dim:] != 0):
+            _fail("initial.file", str(path), f"has out-of-plane coordinates but filament.dim = {dim}")
+        positions = positions[:, :dim]
+    if not np.all(np.isfinite(positions)):
+        _fail("initial.file", str(path), "contains non-finite positions")
+    return np.ascontiguousarray(positions, dtype=float)

@@ -1,0 +1,194 @@
+"""Run a scene: integrate period by period and keep the stroboscopic states.
+
+The time loop of each sampling interval runs inside the integrator's numba
+kernel; Python only walks from one sample time to the next, so the cost of
+orchestration is one call per sample. Observables are computed afterwards
+from the stored positions (:func:`observables`), and only those the scene
+asks for.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import shape
+from .integrate import COUNTER_NAMES, N_COUNTERS, STATUS_MESSAGES, STATUS_OK, get_method
+from .model.forces import elastic_energy
+from .model.rhs import rhs
+from .scene import Scene, initial_positions
+
+
+class SimulationError(RuntimeError):
+    """The integration failed; ``result`` holds everything up to the last good state."""
+
+    def __init__(self, message: str, result: RunResult):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass
+class RunResult:
+    """Stroboscopic output of a run.
+
+    strobe_times: (P+1,) period-end times [time]. strobe_positions: (P+1, N, dim).
+    sample_times, sample_positions: the same at ``samples_per_period`` points
+    per period (empty when not asked for). counters: integrator work.
+    status: 0 on success (filsim.integrate status codes otherwise).
+    """
+
+    scene: Scene
+    strobe_times: np.ndarray
+    strobe_positions: np.ndarray
+    sample_times: np.ndarray
+    sample_positions: np.ndarray
+    counters: dict[str, int]
+    wall_time_s: float
+    status: int = STATUS_OK
+    message: str = STATUS_MESSAGES[STATUS_OK]
+    extra_attrs: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.status == STATUS_OK
+
+
+def _sample_grid(period: float, periods: int, per_period: int) -> np.ndarray:
+    """All times at which the state is kept: period ends, plus inner samples."""
+    steps = max(per_period, 1)
+    k = np.arange(periods * steps + 1)
+    return k * (period / steps)
+
+
+def simulate(
+    scene: Scene,
+    positions0: np.ndarray | None = None,
+    progress: bool = False,
+) -> RunResult:
+    """Integrate ``scene`` for ``scene.record.periods`` periods from ``positions0``.
+
+    ``positions0`` (N, dim) overrides the scene's initial shape. Raises
+    :class:`SimulationError` (carrying the partial result) when the
+    integrator fails.
+    """
+    fil = scene.filament
+    derived = scene.derived()
+    fparams, iparams = scene.packed()
+    method = get_method(scene.integrator.method)
+    if positions0 is None:
+        positions0 = initial_positions(scene)
+    positions0 = np.asarray(positions0, dtype=float)
+    if positions0.shape != (fil.n_beads, fil.dim):
+        raise ValueError(
+            f"positions0 has shape {positions0.shape}, expected ({fil.n_beads}, {fil.dim})"
+        )
+    if not np.all(np.isfinite(positions0)):
+        raise ValueError("positions0 contains non-finite values")
+
+    periods = scene.record.periods
+    per_period = scene.record.samples_per_period
+    times = _sample_grid(derived.period, periods, per_period)
+    stride = max(per_period, 1)
+    kept = np.empty((times.size, fil.n_beads, fil.dim))
+    kept[0] = positions0
+    y = positions0.ravel().copy()
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    integ = scene.integrator
+    h = integ.first_step
+    status = STATUS_OK
+    n_done = 1
+    bar = _progress_bar(progress, periods, derived.period)
+    start = time.perf_counter()
+    for k in range(1, times.size):
+        status, h, t_reached = method.advance(
+            y, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams, iparams,
+            integ.max_steps, counters,
+        )  # fmt: skip
+        if status != STATUS_OK:
+            break
+        kept[k] = y.reshape(fil.n_beads, fil.dim)
+        n_done = k + 1
+        if bar is not None and k % stride == 0:
+            elapsed = time.perf_counter() - start
+            bar.update(1)
+            bar.set_postfix(t=f"{times[k]:.4g}", steps_per_s=f"{counters[0] / elapsed:.3g}")
+    wall = time.perf_counter() - start
+    if bar is not None:
+        bar.close()
+
+    n_strobe = (n_done - 1) // stride + 1
+    strobe_idx = np.arange(n_strobe) * stride
+    result = RunResult(
+        scene=scene,
+        strobe_times=times[strobe_idx],
+        strobe_positions=kept[strobe_idx],
+        sample_times=times[:n_done] if per_period > 0 else np.empty(0),
+        sample_positions=kept[:n_done] if per_period > 0 else np.empty((0, fil.n_beads, fil.dim)),
+        counters=dict(zip(COUNTER_NAMES, (int(c) for c in counters), strict=True)),
+        wall_time_s=wall,
+        status=int(status),
+        message=STATUS_MESSAGES[int(status)],
+    )
+    if status != STATUS_OK:
+        last = kept[n_done - 1]
+        velocity = np.empty(last.size)
+        rhs(times[n_done - 1], last.ravel().copy(), fparams, iparams, velocity)
+        speeds = np.linalg.norm(velocity.reshape(fil.n_beads, fil.dim), axis=1)
+        worst = int(np.argmax(speeds))
+        result.message = (
+            f"{STATUS_MESSAGES[int(status)]} at t = {t_reached:.9g} "
+            f"(interval {times[n_done - 1]:.6g}..{times[n_done]:.6g}) with step size {h:.3g}; "
+            f"fastest bead at the last good state (t = {times[n_done - 1]:.6g}) is {worst} "
+            f"(speed {speeds[worst]:.3g})"
+        )
+        result.extra_attrs.update(failure_time=float(t_reached), failure_step=float(h))
+        result.extra_attrs["failure_bead"] = worst
+        raise SimulationError(result.message, result)
+    return result
+
+
+def _progress_bar(enabled: bool, periods: int, period: float):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=periods, unit="period", desc=f"simulating (T = {period:.4g})", leave=True)
+
+
+def observables(positions: np.ndarray, scene: Scene) -> dict[str, np.ndarray]:
+    """Observables of the scene's ``record.observables`` for shapes (S, N, dim).
+
+    Returns arrays keyed by variable name; see :mod:`filsim.io` for units.
+    """
+    wanted = set(scene.record.observables)
+    d = scene.derived()
+    fparams, _ = scene.packed()
+    n_shapes = positions.shape[0]
+    out: dict[str, np.ndarray] = {}
+    if "curvature" in wanted:
+        out["curvature"] = np.array([shape.curvature(p, d.rest_length) for p in positions])
+    if "theta" in wanted:
+        out["theta"] = np.array([shape.theta(p) for p in positions])
+    if "energy" in wanted:
+        energies = np.array(
+            [
+                elastic_energy(
+                    np.ascontiguousarray(p).ravel(), p.shape[0], p.shape[1],
+                    fparams[1], fparams[2], fparams[3],
+                )  # fmt: skip
+                for p in positions
+            ]
+        ).reshape(n_shapes, 2)
+        out["bending_energy"] = energies[:, 0]
+        out["stretching_energy"] = energies[:, 1]
+    if "length" in wanted:
+        out["length"] = np.array([shape.contour_length(p) for p in positions])
+        out["max_bond_strain"] = np.array([shape.max_bond_strain(p, d.rest_length) for p in positions])
+    if "end_to_end" in wanted:
+        out["end_to_end"] = np.array([shape.end_to_end(p) for p in positions])
+    if "self_crossing" in wanted:
+        out["self_crossing"] = np.array([shape.self_crossing(p) for p in positions], dtype=np.int8)
+        out["min_separation"] = np.array([shape.min_separation(p) for p in positions])
+    return out

@@ -1,0 +1,36 @@
+# Shared pieces: config validation (defaults filled from the schema), the
+# grid of (mubar, sigma) points, wildcard constraints and input functions.
+from snakemake.utils import validate
+
+from filsim.pipeline import grid_label, point_scene
+
+
+validate(config, schema="../schemas/config.schema.yaml")
+
+SIGMAS = [grid_label(s) for s in config["grid"]["sigma"]]
+MUBARS = [grid_label(m) for m in config["grid"]["mubar"]]
+
+
+wildcard_constraints:
+    sigma=r"[0-9.e+-]+",
+    mubar=r"[0-9.e+-]+",
+
+
+def run_scene(wildcards):
+    """The scene of one grid point: the base scene, the point, the run length."""
+    return point_scene(
+        config["scene"],
+        mubar=float(wildcards.mubar),
+        sigma=float(wildcards.sigma),
+        periods=config["runs"]["periods"],
+    )
+
+
+def get_final_output():
+    shapes = expand(
+        "results/figures/shapes/sigma{sigma}/mubar{mubar}.{ext}",
+        sigma=SIGMAS,
+        mubar=MUBARS,
+        ext=["png", "pdf"],
+    )
+    return shapes

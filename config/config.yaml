@@ -30,8 +30,8 @@ scene:
 
 grid:
   # table II rows (elasto-viscous number 8 pi eta S L^4 / B)
-  mubar: [3.35e4, 4.47e4, 6.67e4, 9.57e4, 1.67e5, 2.23e5, 3.35e5, 4.47e5,
-          6.70e5, 9.57e5, 1.67e6, 2.23e6, 3.34e6, 6.67e6, 1.67e7, 3.35e7]
+  mubar: [3.35e+4, 4.47e+4, 6.67e+4, 9.57e+4, 1.67e+5, 2.23e+5, 3.35e+5, 4.47e+5,
+          6.70e+5, 9.57e+5, 1.67e+6, 2.23e+6, 3.34e+6, 6.67e+6, 1.67e+7, 3.35e+7]
   # table II columns (omega / S)
   sigma: [0.75, 1.0, 1.25]
 

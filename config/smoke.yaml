@@ -13,7 +13,7 @@ scene:
     atol: 1.0e-5
 
 grid:
-  mubar: [3.35e4, 3.35e5]
+  mubar: [3.35e+4, 3.35e+5]
   sigma: [1.0]
 
 runs:

@@ -201,13 +201,16 @@ def test_circular_arc_curvature(radius):
     a = 0.5
     expected = 2.0 * np.arcsin(a / (2.0 * radius)) / a
     ccw = arc(radius, a, 20)
-    np.testing.assert_allclose(shape.curvature(ccw, a), expected, rtol=1e-12)
-    np.testing.assert_allclose(shape.curvature(arc(radius, a, 20, clockwise=True), a), -expected)
+    # (absolute tolerance: for large R the bead coordinates, of size R, carry
+    # rounding errors R * eps that perturb the bond directions by about R eps / a)
+    np.testing.assert_allclose(shape.curvature(ccw, a) * a, expected * a, rtol=1e-12, atol=1e-13)
+    cw = arc(radius, a, 20, clockwise=True)
+    np.testing.assert_allclose(shape.curvature(cw, a) * a, -expected * a, rtol=1e-12, atol=1e-13)
     np.testing.assert_allclose(shape.contour_length(ccw), 19 * a, rtol=1e-12)
     # the same arc in a tilted plane in 3-D: unsigned, same magnitude
     rng = np.random.default_rng(12)
     tilted = np.column_stack([ccw, np.zeros(20)]) @ random_rotation_3d(rng).T
-    np.testing.assert_allclose(shape.curvature(tilted, a), expected, rtol=1e-11)
+    np.testing.assert_allclose(shape.curvature(tilted, a) * a, expected * a, rtol=1e-11, atol=1e-12)
     if radius == 40.0:
         np.testing.assert_allclose(shape.curvature(ccw, a), 1.0 / radius, rtol=1e-4)
 
@@ -299,6 +302,15 @@ def test_self_crossing_touching_and_collinear_2d():
     # bond 4 collinear with bond 0 but disjoint from it
     apart = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [3.0, 1.0], [3.0, 0.0], [4.0, 0.0]])
     assert shape.self_crossing(apart) is False
+    # an end (3, 3) of bond 5 lies on the line of bond 0, beyond it; their bounding
+    # boxes overlap, so only the on-segment check keeps this from being flagged
+    # (both bead orders, so that either bond plays either role)
+    beyond = np.array([[0.0, 0.0], [2, 2], [2, 5], [5, 5], [5, -1], [1, -1], [3, 3]])
+    assert shape.self_crossing(beyond) is False
+    assert shape.self_crossing(beyond[::-1]) is False
+    beyond_start = np.array([[0.0, 0.0], [2, 2], [2, 5], [5, 5], [5, 3], [3, 3], [1, -1]])
+    assert shape.self_crossing(beyond_start) is False
+    assert shape.self_crossing(beyond_start[::-1]) is False
     # bond 4 overlaps bond 0 collinearly
     overlap = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [3.0, 1.0], [3.0, 0.0], [1.0, 0.0]])
     assert shape.self_crossing(overlap) is True
@@ -355,14 +367,15 @@ def test_self_crossing_3d_tolerance():
     # an exactly touching planar shape is flagged with the default tol = 0
     touch = np.array([[0.0, 0, 0], [2.0, 0, 0], [2.0, 1, 0], [1.0, 1, 0], [1.0, 0, 0]])
     assert shape.self_crossing(touch) is True
-    # a figure eight lifted by a ramp in z passes over itself with a gap of about
-    # 0.1 * pi: no crossing at tol = 0, crossing with a tolerance above the gap
-    eight = figure_eight(200)
-    t = np.linspace(-0.5, np.pi + 0.5, 200)
-    lifted = np.column_stack([eight, 0.1 * t])
+    # a figure eight lifted by a ramp z = 0.01 t passes over itself with a gap of
+    # about 0.01 * pi: no crossing at tol = 0, crossing with a tolerance above the gap.
+    # (tol must stay below the bond length, about 0.05 here: bonds i and i+2 are
+    # never further apart than bond i+1 is long.)
+    t = np.linspace(-0.5, np.pi + 0.5, 60)
+    lifted = np.column_stack([figure_eight(60), 0.01 * t])
     assert shape.self_crossing(lifted) is False
-    assert shape.self_crossing(lifted, tol=0.2) is False
-    assert shape.self_crossing(lifted, tol=0.4) is True
+    assert shape.self_crossing(lifted, tol=0.025) is False
+    assert shape.self_crossing(lifted, tol=0.04) is True
 
 
 def reference_segment_distance(p0, p1, q0, q1):
@@ -459,7 +472,9 @@ def test_shape_distance():
     assert shape.shape_distance(ka, ka, 0.5) == 0.0
     assert shape.shape_distance(kb, ka, 0.5) == shape.shape_distance(ka, kb, 0.5)
     many = np.stack([ka, kb, ka + 1.0])
-    np.testing.assert_allclose(shape.shape_distance(many, kb, 2.0), [4.0, 0.0, np.sqrt(2 * 11)])
+    np.testing.assert_allclose(
+        shape.shape_distance(many, kb, 2.0), [np.sqrt(8.0), 0.0, np.sqrt(22.0)]
+    )
     # a discretised arc against the straight filament: sqrt(a (N-2)) kappa
     a = 0.5
     kappa_arc = shape.curvature(arc(4.0, a, 30), a)

@@ -136,7 +136,9 @@ def _cmd_methods(args) -> int:
     from .integrate import METHODS
 
     for m in METHODS.values():
-        print(f"{m.name:12s} order {m.order}  {'implicit' if m.implicit else 'explicit'}  {m.description}")
+        print(
+            f"{m.name:12s} order {m.order}  {'implicit' if m.implicit else 'explicit'}  {m.description}"
+        )
     return 0
 
 

@@ -140,7 +140,9 @@ def run_to_dataset(result) -> xr.Dataset:
         coords["sample_time"] = ("sample", result.sample_times)
         data_vars.update(
             _shape_vars(
-                "sample_", "sample", result.sample_positions,
+                "sample_",
+                "sample",
+                result.sample_positions,
                 observables(result.sample_positions, scene),
             )  # fmt: skip
         )

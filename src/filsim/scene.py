@@ -55,7 +55,14 @@ def _fail(key: str, value: Any, allowed: str) -> None:
 
 def _check_number(key, value, *, minimum=None, exclusive_minimum=None, maximum=None, integer=False):
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        _fail(key, value, "must be a number")
+        hint = ""
+        if isinstance(value, str):
+            try:
+                float(value)
+                hint = " (YAML reads 3.35e5 as text; write 3.35e+5)"
+            except ValueError:
+                pass
+        _fail(key, value, "must be a number" + hint)
     if integer and float(value) != int(value):
         _fail(key, value, "must be an integer")
     if not math.isfinite(float(value)):
@@ -469,7 +476,9 @@ def read_positions(path: str | Path, dim: int) -> np.ndarray:
         positions = np.hstack([positions, np.zeros((positions.shape[0], dim - positions.shape[1]))])
     elif positions.shape[1] > dim:
         if np.any(positions[:, dim:] != 0):
-            _fail("initial.file", str(path), f"has out-of-plane coordinates but filament.dim = {dim}")
+            _fail(
+                "initial.file", str(path), f"has out-of-plane coordinates but filament.dim = {dim}"
+            )
         positions = positions[:, :dim]
     if not np.all(np.isfinite(positions)):
         _fail("initial.file", str(path), "contains non-finite positions")

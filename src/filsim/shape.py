@@ -536,7 +536,9 @@ def self_crossing(positions, tol: float = 0.0):
     3-D: true if the minimum distance between two non-adjacent bonds is
     ``<= tol`` (length units); with the default ``tol = 0`` only bonds that
     touch exactly are flagged, which generic 3-D shapes never do, so pass a
-    physical ``tol`` (a fraction of the bond length) there.
+    physical ``tol`` there. Keep ``tol`` below the bond length: bonds ``i`` and
+    ``i + 2`` are never further apart than bond ``i + 1`` is long, so a larger
+    ``tol`` flags every shape.
     O(N^2) numba kernel with a bounding-box pre-test. Bool, or bool array (...)
     for a stack.
     """

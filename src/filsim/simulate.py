@@ -175,8 +175,12 @@ def observables(positions: np.ndarray, scene: Scene) -> dict[str, np.ndarray]:
         energies = np.array(
             [
                 elastic_energy(
-                    np.ascontiguousarray(p).ravel(), p.shape[0], p.shape[1],
-                    fparams[1], fparams[2], fparams[3],
+                    np.ascontiguousarray(p).ravel(),
+                    p.shape[0],
+                    p.shape[1],
+                    fparams[1],
+                    fparams[2],
+                    fparams[3],
                 )  # fmt: skip
                 for p in positions
             ]
@@ -185,7 +189,9 @@ def observables(positions: np.ndarray, scene: Scene) -> dict[str, np.ndarray]:
         out["stretching_energy"] = energies[:, 1]
     if "length" in wanted:
         out["length"] = np.array([shape.contour_length(p) for p in positions])
-        out["max_bond_strain"] = np.array([shape.max_bond_strain(p, d.rest_length) for p in positions])
+        out["max_bond_strain"] = np.array(
+            [shape.max_bond_strain(p, d.rest_length) for p in positions]
+        )
     if "end_to_end" in wanted:
         out["end_to_end"] = np.array([shape.end_to_end(p) for p in positions])
     if "self_crossing" in wanted:

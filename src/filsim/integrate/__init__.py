@@ -13,10 +13,18 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import cash_karp, rosenbrock
+from . import cash_karp, cvode, rosenbrock
 from ._common import COUNTER_NAMES, N_COUNTERS, STATUS_MESSAGES, STATUS_OK
 
-__all__ = ["METHODS", "Method", "get_method", "COUNTER_NAMES", "N_COUNTERS", "STATUS_MESSAGES", "STATUS_OK"]
+__all__ = [
+    "METHODS",
+    "Method",
+    "get_method",
+    "COUNTER_NAMES",
+    "N_COUNTERS",
+    "STATUS_MESSAGES",
+    "STATUS_OK",
+]
 
 
 @dataclass(frozen=True)
@@ -64,6 +72,13 @@ METHODS: dict[str, Method] = {
     ),
     "rodas4": _rosenbrock_method(
         rosenbrock.RODAS4, "Rosenbrock RODAS4, order 4, L-stable, banded Jacobian"
+    ),
+    "cvode": Method(
+        "cvode",
+        cvode.ORDER,
+        True,
+        "SUNDIALS CVODE BDF (orders 1-5), banded direct solver, analytic Jacobian",
+        cvode.advance,
     ),
 }
 

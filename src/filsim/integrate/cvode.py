@@ -56,6 +56,7 @@ from ._common import (
     STATUS_OK,
     STATUS_SINGULAR,
     STATUS_STEP_COLLAPSE,
+    all_finite,
 )
 
 ORDER = 5
@@ -93,9 +94,15 @@ def band_into_full(band, half, full):
             full[r, c] = band[r, half + c - r]
 
 
-def flag_status(flag: int, y: np.ndarray) -> int:
-    """Map a negative CVODE flag (and the state it left) to a filsim status code."""
-    if not np.all(np.isfinite(y)):
+def flag_status(flag: int, y: np.ndarray, rhs_finite: bool = True) -> int:
+    """Map a negative CVODE flag to a filsim status code.
+
+    ``y`` is the state CVODE left and ``rhs_finite`` whether the latest
+    right-hand side was finite: a NaN/inf in either makes the failure
+    :data:`STATUS_NOT_FINITE` whatever CVODE called it (it only sees the
+    Newton iteration or the error test failing).
+    """
+    if not (rhs_finite and np.all(np.isfinite(y))):
         return STATUS_NOT_FINITE
     return _FLAG_STATUS.get(int(flag), STATUS_STEP_COLLAPSE)
 
@@ -112,11 +119,13 @@ class _Callbacks:
         self.t_start = -np.inf  # start of the internal step being attempted
         self.t_last = -np.inf  # latest trial time past t_start (-inf: none yet)
         self.count_rejections = True
+        self.last_finite = True  # was the latest right-hand side finite?
         self.n_solve = 0
         self.n_rejected = 0
 
     def rhs(self, t, y, yp):
         rhs(t, y, self.fparams, self.iparams, yp)
+        self.last_finite = all_finite(yp)
         if t > self.t_start:
             self.n_solve += 1
             if t < self.t_last and self.count_rejections:
@@ -178,10 +187,15 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
             status = STATUS_MAX_STEPS
             break
         cb.new_step(t)
-        res = solver.step(t1, method="onestep", tstop=t1)
+        try:
+            res = solver.step(t1, method="onestep", tstop=t1)
+        except ArithmeticError:
+            # numba raises on a division by zero in the model (coincident beads).
+            status = STATUS_NOT_FINITE
+            break
         nfev, njev = res.nfev, res.njev
         if res.status < 0:
-            status = flag_status(res.status, y_now)
+            status = flag_status(res.status, y_now, cb.last_finite)
             break
         t_new = float(res.t)
         if not np.all(np.isfinite(res.y)):

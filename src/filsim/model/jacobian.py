@@ -32,22 +32,22 @@ import numpy as np
 from numba import njit
 
 from .forces import bond_geometry
-from .rhs import FLOW_NONE, I_DIM, I_FLOW, I_NBEADS, P_KBEND, P_KSTRETCH, P_MU0, P_REST, shear_rate_at
+from .rhs import (
+    FLOW_NONE,
+    I_DIM,
+    I_FLOW,
+    I_NBEADS,
+    P_KBEND,
+    P_KSTRETCH,
+    P_MU0,
+    P_REST,
+    shear_rate_at,
+)
 
 
 def half_bandwidth(dim: int) -> int:
     """Lower (= upper) bandwidth of the Jacobian for ``dim`` components."""
     return 3 * dim - 1
-
-
-@njit(cache=True)
-def _add_block(jac, half, dim, bead_row, bead_col, scale, block):
-    """Add ``scale * block`` (dim x dim) to the (bead_row, bead_col) block."""
-    for a in range(dim):
-        r = dim * bead_row + a
-        for b in range(dim):
-            c = dim * bead_col + b
-            jac[r, half + c - r] += scale * block[a, b]
 
 
 @njit(cache=True)
@@ -71,19 +71,20 @@ def jacobian_band(t, positions, fparams, iparams, jac):
     # The Jacobian is -mu0 times the Hessian; each energy term contributes
     # blocks M_rs (bond r, bond s) that map to beads through the signs
     # db_i/dR_i = -I and db_i/dR_{i+1} = +I.
-    hess = np.empty((dim, dim))
     for i in range(n_beads - 1):
         ratio = rest / bond_lengths[i]
+        r0 = dim * i
+        r1 = r0 + dim
         for a in range(dim):
             for b in range(dim):
                 val = ratio * unit_bonds[i, a] * unit_bonds[i, b]
                 if a == b:
                     val += 1.0 - ratio
-                hess[a, b] = k_stretch * val
-        _add_block(jac, half, dim, i, i, -mu0, hess)
-        _add_block(jac, half, dim, i + 1, i + 1, -mu0, hess)
-        _add_block(jac, half, dim, i, i + 1, mu0, hess)
-        _add_block(jac, half, dim, i + 1, i, mu0, hess)
+                val *= mu0 * k_stretch
+                jac[r0 + a, half + b - a] -= val
+                jac[r1 + a, half + b - a] -= val
+                jac[r0 + a, half + dim + b - a] += val
+                jac[r1 + a, half - dim + b - a] += val
 
     proj_u = np.empty((dim, dim))
     proj_v = np.empty((dim, dim))
@@ -91,16 +92,7 @@ def jacobian_band(t, positions, fparams, iparams, jac):
     pv_u = np.empty(dim)
     h11 = np.empty((dim, dim))
     h12 = np.empty((dim, dim))
-    h21 = np.empty((dim, dim))
     h22 = np.empty((dim, dim))
-    sign = np.empty((2, 3))
-    sign[0, 0] = -1.0
-    sign[0, 1] = 1.0
-    sign[0, 2] = 0.0
-    sign[1, 0] = 0.0
-    sign[1, 1] = -1.0
-    sign[1, 2] = 1.0
-    local = np.empty((dim, dim))
     for j in range(1, n_beads - 1):
         l1 = bond_lengths[j - 1]
         l2 = bond_lengths[j]
@@ -116,33 +108,44 @@ def jacobian_band(t, positions, fparams, iparams, jac):
                 delta = 1.0 if a == b else 0.0
                 proj_u[a, b] = delta - ua * unit_bonds[j - 1, b]
                 proj_v[a, b] = delta - va * unit_bonds[j, b]
+        c11 = -mu0 * k_bend / (l1 * l1)
+        c22 = -mu0 * k_bend / (l2 * l2)
+        c12 = mu0 * k_bend / (l1 * l2)
         for a in range(dim):
             ua = unit_bonds[j - 1, a]
             va = unit_bonds[j, a]
             for b in range(dim):
                 ub = unit_bonds[j - 1, b]
                 vb = unit_bonds[j, b]
-                h11[a, b] = k_bend / (l1 * l1) * (dot * proj_u[a, b] + ua * pu_v[b] + pu_v[a] * ub)
-                h22[a, b] = k_bend / (l2 * l2) * (dot * proj_v[a, b] + va * pv_u[b] + pv_u[a] * vb)
+                h11[a, b] = c11 * (dot * proj_u[a, b] + ua * pu_v[b] + pu_v[a] * ub)
+                h22[a, b] = c22 * (dot * proj_v[a, b] + va * pv_u[b] + pv_u[a] * vb)
                 acc = 0.0
                 for c in range(dim):
                     acc += proj_u[a, c] * proj_v[c, b]
-                h12[a, b] = -k_bend / (l1 * l2) * acc
+                h12[a, b] = c12 * acc
+        # Bead blocks of joint j (beads j-1, j, j+1 -> 0, 1, 2), already scaled
+        # by -mu0, with X = h11, Y = h12, Z = Y^T, W = h22:
+        #   (0,0) X        (0,1) Y - X          (0,2) -Y
+        #   (1,0) Z - X    (1,1) X - Y - Z + W  (1,2) Y - W
+        #   (2,0) -Z       (2,1) Z - W          (2,2) W
+        r0 = dim * (j - 1)
+        r1 = r0 + dim
+        r2 = r1 + dim
         for a in range(dim):
             for b in range(dim):
-                h21[a, b] = h12[b, a]
-        # beads j-1, j, j+1 are local indices 0, 1, 2
-        for p in range(3):
-            for q in range(3):
-                for a in range(dim):
-                    for b in range(dim):
-                        local[a, b] = (
-                            sign[0, p] * sign[0, q] * h11[a, b]
-                            + sign[0, p] * sign[1, q] * h12[a, b]
-                            + sign[1, p] * sign[0, q] * h21[a, b]
-                            + sign[1, p] * sign[1, q] * h22[a, b]
-                        )
-                _add_block(jac, half, dim, j - 1 + p, j - 1 + q, -mu0, local)
+                x = h11[a, b]
+                y = h12[a, b]
+                z = h12[b, a]
+                w = h22[a, b]
+                jac[r0 + a, half + b - a] += x
+                jac[r0 + a, half + dim + b - a] += y - x
+                jac[r0 + a, half + 2 * dim + b - a] -= y
+                jac[r1 + a, half - dim + b - a] += z - x
+                jac[r1 + a, half + b - a] += x - y - z + w
+                jac[r1 + a, half + dim + b - a] += y - w
+                jac[r2 + a, half - 2 * dim + b - a] -= z
+                jac[r2 + a, half - dim + b - a] += z - w
+                jac[r2 + a, half + b - a] += w
 
     flow_kind = iparams[I_FLOW]
     if flow_kind != FLOW_NONE:

@@ -1,0 +1,95 @@
+"""The Snakemake workflow: config validation, DAG, and the smoke run end to end."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import xarray as xr
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+
+
+def _copy_project(dest: Path) -> Path:
+    for name in ("Snakefile", "config", "workflow"):
+        src = ROOT / name
+        if src.is_dir():
+            shutil.copytree(src, dest / name)
+        else:
+            shutil.copy(src, dest / name)
+    return dest
+
+
+def _run(args, cwd, check=True):
+    proc = subprocess.run(SNAKEMAKE + args, cwd=cwd, capture_output=True, text=True)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def test_config_files_pass_schema():
+    import yaml
+    from snakemake.utils import validate
+
+    schema = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+    for name in ("config.yaml", "smoke.yaml"):
+        cfg = yaml.safe_load((ROOT / "config" / name).read_text())
+        validate(cfg, str(schema))
+
+
+def test_bad_config_value_is_named(tmp_path):
+    project = _copy_project(tmp_path)
+    bad = project / "config" / "bad.yaml"
+    bad.write_text("grid:\n  mubar: [-1.0]\n  sigma: [1.0]\n")
+    proc = _run(["-n", "--configfile", "config/bad.yaml"], project, check=False)
+    assert proc.returncode != 0
+    assert "-1.0" in proc.stdout + proc.stderr
+
+
+def test_bad_scene_value_is_named(tmp_path):
+    project = _copy_project(tmp_path)
+    bad = project / "config" / "bad.yaml"
+    bad.write_text("scene:\n  filament:\n    n_beads: 2\n")
+    proc = _run(["-n", "--configfile", "config/bad.yaml"], project, check=False)
+    assert proc.returncode != 0
+    assert "filament.n_beads" in proc.stdout + proc.stderr
+
+
+def test_lint_is_clean():
+    proc = _run(["--lint", "--configfile", "config/smoke.yaml"], ROOT, check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize(
+    "tool",
+    [
+        ["ruff", "check", "."],
+        ["ruff", "format", "--check", "."],
+        ["snakefmt", "--check", "Snakefile", "workflow"],
+    ],
+)
+def test_code_style(tool):
+    exe = Path(sys.executable).with_name(tool[0])
+    proc = subprocess.run([str(exe), *tool[1:]], cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_smoke_workflow_end_to_end(tmp_path):
+    project = _copy_project(tmp_path)
+    _run(["--cores", "2", "--configfile", "config/smoke.yaml"], project)
+    runs = sorted((project / "results" / "runs").rglob("*.nc"))
+    assert len(runs) == 2
+    for path in runs:
+        with xr.open_dataset(path) as ds:
+            assert ds.attrs["status"] == 0
+            assert ds.sizes["strobe"] == 3
+            assert int(ds.attrs["filament.n_beads"]) == 16
+    figures = sorted((project / "results" / "figures").rglob("*.png"))
+    assert len(figures) == 2
+    # a second run has nothing to do
+    proc = _run(["-n", "--configfile", "config/smoke.yaml"], project)
+    assert "Nothing to be done" in proc.stdout + proc.stderr

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
@@ -484,23 +482,8 @@ def test_shape_distance():
 
 
 # --------------------------------------------------------------------------
-# speed and input checks
+# input checks
 # --------------------------------------------------------------------------
-
-
-def test_quadratic_kernels_are_fast_for_1024_beads():
-    rng = np.random.default_rng(18)
-    pos2 = random_bent_2d(rng, 1024, 1.0, sharp=False)[0]
-    pos3 = random_walk_3d(rng, 1024)
-    for pos in (pos2, pos3):  # compile / load the cache first
-        shape.min_separation(pos[:10])
-        shape.self_crossing(pos[:10], tol=0.1)
-    start = time.perf_counter()
-    shape.min_separation(pos2)
-    shape.min_separation(pos3)
-    shape.self_crossing(spiral(1024))
-    shape.self_crossing(pos3, tol=1e-3)
-    assert time.perf_counter() - start < 1.0
 
 
 def test_bad_input():

@@ -136,9 +136,8 @@ def _cmd_methods(args) -> int:
     from .integrate import METHODS
 
     for m in METHODS.values():
-        print(
-            f"{m.name:12s} order {m.order}  {'implicit' if m.implicit else 'explicit'}  {m.description}"
-        )
+        kind = "implicit" if m.implicit else "explicit"
+        print(f"{m.name:12s} order {m.order}  {kind}  {m.description}")
     return 0
 
 

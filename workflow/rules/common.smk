@@ -4,7 +4,6 @@ from snakemake.utils import validate
 
 from filsim.pipeline import grid_label, point_scene
 
-
 validate(config, schema="../schemas/config.schema.yaml")
 
 SIGMAS = [grid_label(s) for s in config["grid"]["sigma"]]

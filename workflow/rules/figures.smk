@@ -9,11 +9,13 @@ rule shapes_figure:
         pdf="results/figures/shapes/sigma{sigma}/mubar{mubar}.pdf",
     log:
         "results/logs/shapes_figure/sigma{sigma}/mubar{mubar}.log",
-    params:
-        max_shapes=config["figures"]["max_shapes"],
+    conda:
+        "../envs/filsim.yaml"
     threads: 1
     resources:
         mem_mb=1000,
         runtime=10,
+    params:
+        max_shapes=config["figures"]["max_shapes"],
     script:
         "../scripts/shapes_figure.py"

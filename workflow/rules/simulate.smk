@@ -8,11 +8,13 @@ rule simulate:
         "results/logs/simulate/sigma{sigma}/mubar{mubar}.log",
     benchmark:
         "results/benchmarks/simulate/sigma{sigma}/mubar{mubar}.tsv"
-    params:
-        scene=run_scene,
+    conda:
+        "../envs/filsim.yaml"
     threads: 1
     resources:
         mem_mb=1000,
         runtime=360,
+    params:
+        scene=run_scene,
     script:
         "../scripts/simulate.py"

@@ -132,6 +132,49 @@ def _cmd_plot(args) -> int:
     return 0
 
 
+def _add_bench(sub) -> None:
+    p = sub.add_parser(
+        "bench",
+        help="what accuracy costs: work-precision, spatial and stiffness studies",
+        description=(
+            "Run a benchmark study and write NetCDF (and a figure with --figure). "
+            "The spec is a YAML mapping as under `bench:` in config/config.yaml; "
+            "--scene sets the base scene. Wall times are medians after compilation."
+        ),
+    )
+    p.add_argument("study", choices=["work_precision", "spatial", "stiffness"])
+    p.add_argument("--spec", required=True, metavar="FILE", help="YAML spec of the study")
+    p.add_argument("--scene", metavar="FILE", help="base scene YAML (default: paper defaults)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.nc", help="NetCDF to write")
+    p.add_argument("--figure", metavar="FIG.png", help="also draw the study's figure")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+
+
+def _cmd_bench(args) -> int:
+    import yaml
+
+    from .bench import run_study
+    from .io import write_dataset
+    from .plots import save_figure, spatial_figure, stiffness_figure, work_precision_figure
+
+    spec_path = Path(args.spec)
+    if not spec_path.is_file():
+        raise FileNotFoundError(f"--spec {args.spec}: file does not exist")
+    spec = yaml.safe_load(spec_path.read_text()) or {}
+    base = yaml.safe_load(Path(args.scene).read_text()) if args.scene else {}
+    say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    ds = run_study(args.study, spec, base, progress=say)
+    write_dataset(ds, args.output)
+    if args.figure:
+        figure = {
+            "work_precision": work_precision_figure,
+            "spatial": spatial_figure,
+            "stiffness": stiffness_figure,
+        }[args.study]
+        save_figure(figure(ds), args.figure)
+    return 0
+
+
 def _cmd_methods(args) -> int:
     from .integrate import METHODS
 
@@ -149,11 +192,17 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_simulate(sub)
     _add_plot(sub)
+    _add_bench(sub)
     sub.add_parser("methods", help="list the integrators")
     return parser
 
 
-COMMANDS = {"simulate": _cmd_simulate, "plot": _cmd_plot, "methods": _cmd_methods}
+COMMANDS = {
+    "simulate": _cmd_simulate,
+    "plot": _cmd_plot,
+    "bench": _cmd_bench,
+    "methods": _cmd_methods,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

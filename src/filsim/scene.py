@@ -63,10 +63,11 @@ def _check_number(key, value, *, minimum=None, exclusive_minimum=None, maximum=N
             except ValueError:
                 pass
         _fail(key, value, "must be a number" + hint)
-    if integer and float(value) != int(value):
-        _fail(key, value, "must be an integer")
+    # finiteness first: int(nan) and int(inf) raise errors that name no key
     if not math.isfinite(float(value)):
         _fail(key, value, "must be finite")
+    if integer and float(value) != int(value):
+        _fail(key, value, "must be an integer")
     if exclusive_minimum is not None and not value > exclusive_minimum:
         _fail(key, value, f"must be > {exclusive_minimum}")
     if minimum is not None and value < minimum:
@@ -281,7 +282,9 @@ class Scene:
 
     def __post_init__(self):
         for name in SECTIONS:
-            getattr(self, name).validate()
+            section = getattr(self, name)
+            _normalise(section)
+            section.validate()
 
     # ---- conversions -------------------------------------------------
     def derived(self) -> Derived:
@@ -353,7 +356,9 @@ class Scene:
         sections = {}
         for name, value in data.items():
             if name not in SECTIONS:
-                raise SceneError(f"{name}: unknown scene section; allowed: {sorted(SECTIONS)}")
+                raise SceneError(
+                    f"{name} = {value!r}: unknown scene section; allowed: {sorted(SECTIONS)}"
+                )
             if value is not None and not isinstance(value, dict):
                 raise SceneError(f"{name} = {value!r}: must be a mapping of keys")
         for name, klass in SECTIONS.items():
@@ -368,13 +373,32 @@ class Scene:
         return Scene.from_dict(data)
 
 
+def _normalise(section) -> None:
+    """Make a section's values plain Python in place: numpy scalars become Python
+    scalars (YAML and NetCDF writers reject numpy types) and integral floats in
+    integer fields become ``int`` (``n_beads: 32.0`` would pass validation and then
+    break array shapes). Anything else is left for ``validate`` to judge."""
+    for f in dataclasses.fields(section):
+        value = getattr(section, f.name)
+        if dataclasses.is_dataclass(value):
+            _normalise(value)
+            continue
+        if isinstance(value, np.generic):
+            value = value.item()
+        elif isinstance(value, tuple):
+            value = tuple(v.item() if isinstance(v, np.generic) else v for v in value)
+        if f.type == "int" and isinstance(value, float) and value.is_integer():
+            value = int(value)
+        object.__setattr__(section, f.name, value)
+
+
 def _build_section(prefix: str, klass, values: dict[str, Any]):
     allowed = {f.name: f for f in dataclasses.fields(klass)}
     kwargs = {}
     given = set(values)
     for key, value in values.items():
         if key not in allowed:
-            raise SceneError(f"{prefix}.{key}: unknown key; allowed: {sorted(allowed)}")
+            raise SceneError(f"{prefix}.{key} = {value!r}: unknown key; allowed: {sorted(allowed)}")
         if key == "perturbation":
             value = _build_section(f"{prefix}.perturbation", Perturbation, value or {})
         elif key == "observables":
@@ -391,7 +415,9 @@ def _build_section(prefix: str, klass, values: dict[str, Any]):
 def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
     parts = key.split(".")
     if parts[0] not in SECTIONS:
-        raise SceneError(f"{key}: unknown scene section {parts[0]!r}; allowed: {sorted(SECTIONS)}")
+        raise SceneError(
+            f"{key} = {value!r}: unknown scene section {parts[0]!r}; allowed: {sorted(SECTIONS)}"
+        )
     node = data
     for part in parts[:-1]:
         if not isinstance(node.get(part), dict):
@@ -399,7 +425,7 @@ def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
         node = node[part]
     leaf = parts[-1]
     if leaf not in node:
-        raise SceneError(f"{key}: unknown key; allowed: {sorted(node)}")
+        raise SceneError(f"{key} = {value!r}: unknown key; allowed: {sorted(node)}")
     node[leaf] = value
     partner = _EXCLUSIVE.get((parts[0], leaf)) if len(parts) == 2 else None
     if partner is not None and value is not None:
@@ -411,7 +437,10 @@ def parse_override(text: str) -> tuple[str, Any]:
     if "=" not in text:
         raise SceneError(f"override {text!r}: expected KEY=VALUE, e.g. flow.sigma=0.75")
     key, raw = text.split("=", 1)
-    value = yaml.safe_load(raw) if raw.strip() else None
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError as err:
+        raise SceneError(f"override {text!r}: value is not valid YAML ({err})") from None
     return key.strip(), value
 
 
@@ -422,7 +451,10 @@ def load_scene(path: str | Path | None = None, overrides: dict[str, Any] | None 
         path = Path(path)
         if not path.is_file():
             raise SceneError(f"scene file {str(path)!r}: file does not exist")
-        loaded = yaml.safe_load(path.read_text())
+        try:
+            loaded = yaml.safe_load(path.read_text())
+        except yaml.YAMLError as err:
+            raise SceneError(f"scene file {str(path)!r}: not valid YAML ({err})") from None
         data = loaded or {}
     scene = Scene.from_dict(data)
     return scene.replace(overrides) if overrides else scene

@@ -47,7 +47,7 @@ __all__ = [
 # --------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _half_open_angle(angle):
     """Map atan2's ``-pi`` (from a ``-0.0`` numerator) to ``pi``: range (-pi, pi]."""
     if angle == -math.pi:
@@ -55,7 +55,7 @@ def _half_open_angle(angle):
     return angle
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _angle_between(ax, ay, az, bx, by, bz, dim):
     """Angle from vector ``a`` to vector ``b``; signed about +z in 2-D, unsigned in 3-D.
 
@@ -73,7 +73,7 @@ def _angle_between(ax, ay, az, bx, by, bz, dim):
     return math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), dot)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _turning_angles_kernel(positions, out):
     """Fill ``out`` (M, N-2) with the turning angles of ``positions`` (M, N, dim)."""
     n_shapes, n_beads, dim = positions.shape
@@ -92,7 +92,7 @@ def _turning_angles_kernel(positions, out):
             out[m, j - 1] = _angle_between(ax, ay, az, bx, by, bz, dim)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _theta_kernel(positions, out):
     """Fill ``out`` (M,) with the angle from the end-to-end vector to the top bond."""
     n_shapes, n_beads, dim = positions.shape
@@ -111,7 +111,7 @@ def _theta_kernel(positions, out):
         out[m] = _angle_between(ex, ey, ez, ux, uy, uz, dim)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rebuild_kernel(angles, origin, orientation, bond_lengths, out):
     """Fill ``out`` (M, N, 2) from turning angles (M, N-2), origin (M, 2),
     orientation (M,) and bond lengths (M, N-1).
@@ -146,7 +146,7 @@ def _rebuild_kernel(angles, origin, orientation, bond_lengths, out):
             out[m, i + 1, 1] = y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _min_separation_kernel(positions, exclude, out):
     """Fill ``out`` (M,) with the minimum distance of beads ``i, j`` with ``|i-j| > exclude``.
 
@@ -168,7 +168,7 @@ def _min_separation_kernel(positions, exclude, out):
         out[m] = math.sqrt(best)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _orientation_sign(ax, ay, bx, by, cx, cy):
     """Sign (-1, 0, 1) of ``(b - a) x (c - a)``: side of ``c`` relative to line ``a -> b``."""
     v = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
@@ -179,7 +179,7 @@ def _orientation_sign(ax, ay, bx, by, cx, cy):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _in_box(ax, ay, bx, by, cx, cy):
     """Whether ``c`` lies in the closed bounding box of segment ``a b``.
 
@@ -188,7 +188,7 @@ def _in_box(ax, ay, bx, by, cx, cy):
     return min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _segments_intersect_2d(p, i, k):
     """Whether bonds ``i`` and ``k`` of the 2-D shape ``p`` (N, 2) intersect or touch.
 
@@ -219,7 +219,7 @@ def _segments_intersect_2d(p, i, k):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _point_segment_dist2(p, q, i):
     """Squared distance from point ``p[q]`` to segment ``p[i] p[i+1]`` (any dim)."""
     dim = p.shape[1]
@@ -239,7 +239,7 @@ def _point_segment_dist2(p, q, i):
     return dist2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _segment_dist2(p, i, k):
     """Squared minimum distance between bonds ``i`` and ``k`` of ``p`` (N, dim).
 
@@ -282,7 +282,7 @@ def _segment_dist2(p, i, k):
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _boxes_apart(p, i, k, tol):
     """Whether the bounding boxes of bonds ``i`` and ``k`` are more than ``tol`` apart
     along some axis: then the bonds cannot be within ``tol`` (cheap pre-test)."""
@@ -297,7 +297,7 @@ def _boxes_apart(p, i, k, tol):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _self_crossing_kernel(positions, tol, out):
     """Fill ``out`` (M,) with whether any two non-adjacent bonds cross or come within ``tol``.
 

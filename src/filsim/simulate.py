@@ -86,6 +86,7 @@ def simulate(
         )
     if not np.all(np.isfinite(positions0)):
         raise ValueError("positions0 contains non-finite values")
+    _check_initial_state(positions0, fparams, iparams)
 
     periods = scene.record.periods
     per_period = scene.record.samples_per_period
@@ -147,6 +148,35 @@ def simulate(
         result.extra_attrs["failure_bead"] = worst
         raise SimulationError(result.message, result)
     return result
+
+
+def _check_initial_state(positions0: np.ndarray, fparams, iparams) -> None:
+    """Reject initial states on which the model is undefined, naming the bead.
+
+    Two coincident neighbours have no bond direction (the force kernels divide
+    by the bond length and numba raises ZeroDivisionError), and coordinates so
+    large that the elastic forces overflow make the right-hand side NaN; on
+    such a state the integrators' first-step heuristic yields a NaN step that
+    no step-size test catches, and the run would spin to ``max_steps``.
+    """
+    bond_lengths = np.linalg.norm(np.diff(positions0, axis=0), axis=1)
+    zero = np.flatnonzero(bond_lengths == 0.0)
+    if zero.size:
+        i = int(zero[0])
+        raise ValueError(
+            f"positions0: beads {i} and {i + 1} coincide (bond length 0); "
+            "the bond direction is undefined"
+        )
+    velocity = np.empty(positions0.size)
+    rhs(0.0, positions0.ravel().copy(), fparams, iparams, velocity)
+    bad = ~np.isfinite(velocity.reshape(positions0.shape)).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        j = int(np.argmax(np.abs(positions0).max(axis=1)))
+        raise ValueError(
+            f"positions0: the velocity of bead {i} at t = 0 is not finite; the largest "
+            f"coordinate is {np.abs(positions0[j]).max():.3g} at bead {j} (too large?)"
+        )
 
 
 def _progress_bar(enabled: bool, periods: int, period: float):

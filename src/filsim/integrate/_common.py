@@ -38,7 +38,7 @@ FAC_MIN = 0.2
 FAC_MAX = 5.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def error_norm(err, y_old, y_new, rtol, atol):
     """RMS of ``err / (atol + rtol * max(|y_old|, |y_new|))`` (scipy/Hairer norm)."""
     acc = 0.0
@@ -50,7 +50,7 @@ def error_norm(err, y_old, y_new, rtol, atol):
     return np.sqrt(acc / n)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def all_finite(y):
     """True when every entry of ``y`` is finite."""
     for k in range(y.shape[0]):
@@ -59,7 +59,7 @@ def all_finite(y):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def step_factor(err_norm, exponent):
     """Multiplier for the next step from a scaled error norm."""
     if err_norm == 0.0:
@@ -68,7 +68,7 @@ def step_factor(err_norm, exponent):
     return min(FAC_MAX, max(FAC_MIN, fac))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def min_step(t):
     """Smallest step that still changes ``t`` by more than round-off."""
     return 16.0 * np.finfo(np.float64).eps * max(abs(t), 1.0)

@@ -1,25 +1,40 @@
-"""Banded LU factorisation with partial pivoting, and the matching solve.
+"""Banded LU factorisation with threshold partial pivoting, and the matching solve.
 
 Storage is row-major with a fixed diagonal offset: ``ab[r, kl + c - r]``
-holds ``A[r, c]``. Row interchanges let the upper bandwidth of U grow from
-``ku`` to ``kl + ku``, so ``ab`` needs ``2 * kl + ku + 1`` columns; columns
-past ``kl + ku`` of the input must be zero. The factorisation follows the
-scheme of LAPACK's ``dgbtrf`` (multipliers stay where they were computed and
-the solve applies interchanges and eliminations in the same order), written
-out here so that it runs inside numba-compiled time loops. The iteration
-matrix of a Rosenbrock step is not symmetric (the shear adds a one-sided
-entry) and not definite when the filament is compressed, hence the pivoting.
+holds ``A[r, c]``. Row interchanges can let the upper bandwidth of U grow
+from ``ku`` to ``kl + ku``, so ``ab`` needs ``2 * kl + ku + 1`` columns;
+columns past ``kl + ku`` of the input must be zero.
+
+Why threshold pivoting: the Rosenbrock iteration matrix ``I/(h gamma) - J``
+is not symmetric (the shear adds a one-sided entry) and not definite when
+the filament is compressed, so a pivot can be small; but it is nearly always
+diagonally dominant, and swapping rows only when the diagonal is below
+``threshold`` times the column maximum keeps the fill (and the work: kl*ku
+instead of kl*(kl+ku) per column) to the unpivoted band while keeping the
+growth bounded by ``1/threshold`` per step. ``threshold = 1`` is classical
+partial pivoting (LAPACK ``dgbtrf``). Multipliers stay where they were
+computed and the solve applies interchanges and eliminations in the same
+order. ``row_end[r]`` records the last nonzero column of row ``r`` of U,
+and the diagonal of U is stored as its reciprocal.
 """
 
 from __future__ import annotations
 
 from numba import njit
 
+PIVOT_THRESHOLD = 0.1
 
-@njit(cache=True)
-def band_lu(ab, n, kl, ku, pivots):
-    """Factor the band matrix ``ab`` in place; return 0 or ``k + 1`` for a zero pivot at ``k``."""
-    width = kl + ku
+
+@njit(cache=True, error_model="numpy")
+def band_lu(ab, n, kl, ku, pivots, row_end, threshold):
+    """Factor the band matrix ``ab`` in place.
+
+    Returns 0 on success or ``k + 1`` when column ``k`` has no nonzero pivot.
+    ``pivots`` (n,) int64 receives the row interchanges, ``row_end`` (n,)
+    int64 the extent of each row of U (both used by :func:`band_solve`).
+    """
+    for i in range(n):
+        row_end[i] = min(i + ku, n - 1)
     for k in range(n):
         last_row = min(k + kl, n - 1)
         pivot_row = k
@@ -29,29 +44,40 @@ def band_lu(ab, n, kl, ku, pivots):
             if val > best:
                 best = val
                 pivot_row = i
-        pivots[k] = pivot_row
         if best == 0.0:
+            pivots[k] = k
             return k + 1
-        last_col = min(k + width, n - 1)
+        if abs(ab[k, kl]) >= threshold * best:
+            pivot_row = k
+        pivots[k] = pivot_row
         if pivot_row != k:
+            last_col = max(row_end[k], row_end[pivot_row])
             for j in range(k, last_col + 1):
                 tmp = ab[k, kl + j - k]
                 ab[k, kl + j - k] = ab[pivot_row, kl + j - pivot_row]
                 ab[pivot_row, kl + j - pivot_row] = tmp
+            tmp_end = row_end[k]
+            row_end[k] = row_end[pivot_row]
+            row_end[pivot_row] = tmp_end
         inv_pivot = 1.0 / ab[k, kl]
+        # the diagonal is not read again by the factorisation; keeping its
+        # reciprocal turns the back substitution's divisions into products
+        ab[k, kl] = inv_pivot
+        end_k = row_end[k]
         for i in range(k + 1, last_row + 1):
             factor = ab[i, kl + k - i] * inv_pivot
             ab[i, kl + k - i] = factor
             if factor != 0.0:
-                for j in range(k + 1, last_col + 1):
+                for j in range(k + 1, end_k + 1):
                     ab[i, kl + j - i] -= factor * ab[k, kl + j - k]
+                if end_k > row_end[i]:
+                    row_end[i] = end_k
     return 0
 
 
-@njit(cache=True)
-def band_solve(ab, n, kl, ku, pivots, rhs):
+@njit(cache=True, error_model="numpy")
+def band_solve(ab, n, kl, pivots, row_end, rhs):
     """Overwrite ``rhs`` with the solution of ``A x = rhs`` using ``band_lu``'s output."""
-    width = kl + ku
     for k in range(n):
         p = pivots[k]
         if p != k:
@@ -64,6 +90,6 @@ def band_solve(ab, n, kl, ku, pivots, rhs):
                 rhs[i] -= ab[i, kl + k - i] * xk
     for k in range(n - 1, -1, -1):
         acc = rhs[k]
-        for j in range(k + 1, min(k + width, n - 1) + 1):
+        for j in range(k + 1, row_end[k] + 1):
             acc -= ab[k, kl + j - k] * rhs[j]
-        rhs[k] = acc / ab[k, kl]
+        rhs[k] = acc * ab[k, kl]

@@ -47,7 +47,7 @@ ORDER = 5
 ERROR_EXPONENT = 1.0 / ORDER  # the error estimate is O(h^5)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
     """Integrate ``y`` in place from ``t0`` to exactly ``t1``.
 
@@ -77,6 +77,8 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
         rhs(t, y, fparams, iparams, k[0])
         counters[C_RHS] += 1
         scale = error_norm(k[0], y, y, rtol, atol)
+        if not np.isfinite(scale):
+            return STATUS_NOT_FINITE, 0.0, t
         h = 0.01 / max(scale, 1e-300)
     h = min(h, t1 - t0)
     h_next = h

@@ -80,7 +80,7 @@ _FLAG_STATUS = {
 }
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def band_into_full(band, half, full):
     """Copy row-major band storage ``band[r, half + c - r]`` into the band of ``full``.
 

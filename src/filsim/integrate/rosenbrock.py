@@ -44,7 +44,7 @@ from ._common import (
     min_step,
     step_factor,
 )
-from .banded import band_lu, band_solve
+from .banded import PIVOT_THRESHOLD, band_lu, band_solve
 
 
 @dataclass(frozen=True)
@@ -142,7 +142,7 @@ RODAS4 = RosenbrockTableau(
 TABLEAUS = {t.name: t for t in (RODAS3, RODAS4)}
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def advance(
     y,
     t0,
@@ -176,6 +176,7 @@ def advance(
     jac = np.empty((n, 2 * half + 1))
     lu = np.zeros((n, 3 * half + 1))
     pivots = np.empty(n, dtype=np.int64)
+    row_end = np.empty(n, dtype=np.int64)
     stages = np.empty((n_stages, n))
     f_stage = np.empty(n)
     f_time = np.zeros(n)
@@ -187,6 +188,8 @@ def advance(
         rhs(t, y, fparams, iparams, f_stage)
         counters[C_RHS] += 1
         scale = error_norm(f_stage, y, y, rtol, atol)
+        if not np.isfinite(scale):
+            return STATUS_NOT_FINITE, 0.0, t
         h = 1e-3 / max(scale, 1e-300)
     h_next = min(h, t1 - t0)
     attempts = 0
@@ -214,7 +217,7 @@ def advance(
             for k in range(2 * half + 1, 3 * half + 1):
                 lu[r, k] = 0.0
             lu[r, half] += diag
-        info = band_lu(lu, n, half, half, pivots)
+        info = band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD)
         counters[C_LU] += 1
         if info != 0:
             counters[C_REJECTED] += 1
@@ -236,7 +239,7 @@ def advance(
                 for j in range(s):
                     acc += (c[s, j] / h_try) * stages[j, k]
                 stages[s, k] = acc
-            band_solve(lu, n, half, half, pivots, stages[s])
+            band_solve(lu, n, half, pivots, row_end, stages[s])
             counters[C_SOLVE] += 1
         for k in range(n):
             inc = 0.0

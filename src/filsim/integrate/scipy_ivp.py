@@ -66,7 +66,7 @@ _LSODA_ISTATE = {
 }
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def band_to_packed(band, half):
     """LAPACK packed band ``P[half + r - c, c] = J[r, c]`` from row-major band storage."""
     n = band.shape[0]

@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bond_geometry(positions, n_beads, dim, unit_bonds, bond_lengths):
     """Fill ``unit_bonds`` (N-1, dim) and ``bond_lengths`` (N-1,) from ``positions``."""
     for i in range(n_beads - 1):
@@ -41,7 +41,7 @@ def bond_geometry(positions, n_beads, dim, unit_bonds, bond_lengths):
             unit_bonds[i, c] /= length
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def elastic_energy(positions, n_beads, dim, k_bend, k_stretch, rest_length):
     """Return ``(H_B, H_S)`` in energy units for the bead positions.
 
@@ -63,7 +63,7 @@ def elastic_energy(positions, n_beads, dim, k_bend, k_stretch, rest_length):
     return k_bend * bending, 0.5 * k_stretch * stretching
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def elastic_forces(positions, n_beads, dim, k_bend, k_stretch, rest_length, forces):
     """Write ``forces = -dH/dR`` (flat, interleaved) for the bead positions.
 

@@ -50,7 +50,7 @@ def half_bandwidth(dim: int) -> int:
     return 3 * dim - 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def jacobian_band(t, positions, fparams, iparams, jac):
     """Write ``df/dR`` of :func:`filsim.model.rhs.rhs` into band storage ``jac``."""
     n_beads = iparams[I_NBEADS]
@@ -155,7 +155,7 @@ def jacobian_band(t, positions, fparams, iparams, jac):
             jac[r, half + 1] += gdot
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def band_to_dense(jac, n, half):
     """Dense copy of a band matrix (for tests and small problems)."""
     dense = np.zeros((n, n))

@@ -45,7 +45,7 @@ DRAG_LOCAL = 0
 DRAG_KINDS = {"local": DRAG_LOCAL}
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def shear_rate_at(t, fparams, flow_kind):
     """Shear rate gdot(t) [1/time] of the background flow."""
     if flow_kind == FLOW_STEADY:
@@ -55,7 +55,7 @@ def shear_rate_at(t, fparams, flow_kind):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def shear_rate_rate(t, fparams, flow_kind):
     """Time derivative d(gdot)/dt [1/time^2] of the shear rate."""
     if flow_kind == FLOW_PERIODIC:
@@ -63,7 +63,7 @@ def shear_rate_rate(t, fparams, flow_kind):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rhs(t, positions, fparams, iparams, out):
     """Write the bead velocities ``dR/dt`` (flat, interleaved) into ``out``."""
     n_beads = iparams[I_NBEADS]
@@ -87,7 +87,7 @@ def rhs(t, positions, fparams, iparams, out):
             out[dim * i] += gdot * positions[dim * i + 1]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rhs_time_derivative(t, positions, fparams, iparams, out):
     """Write the explicit time derivative ``df/dt`` of the right-hand side."""
     n_beads = iparams[I_NBEADS]

@@ -1,0 +1,437 @@
+"""What accuracy costs: work-precision, spatial and stiffness studies.
+
+All studies start from a *buckled* state (a few periods of the scene run
+with a tight tolerance), because the straight initial filament makes the
+first periods unrepresentatively easy.
+
+Error is measured at ``T/2`` (the end of the tension half period) as the
+largest bead displacement from a tight reference, in length units. At the
+period end ``T`` the compression half period amplifies any perturbation (by
+about 1e5 at mubar 3.35e5, 1e9 at 3.35e6), so the pointwise state at ``T``
+is not a fair judge of an integrator; :func:`amplification` measures that
+factor so the reports can show it. Wall times are medians over repeats after
+a warm-up call (compilation excluded), for a whole period (``[0, T/2]`` then
+``[T/2, T]``).
+
+Methods whose probed cost per period exceeds ``budget_s`` are skipped and
+recorded as such (the explicit method at small mubar would take many
+minutes per period).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from .integrate import COUNTER_NAMES, N_COUNTERS, STATUS_OK, Method, get_method
+from .scene import Scene, initial_positions
+from .simulate import simulate
+
+REFERENCE_METHOD = "rodas4"
+REFERENCE_TOL = 1e-11
+
+
+def all_methods() -> dict[str, Method]:
+    """Every integrator the studies can compare: the registry plus scipy's."""
+    from .integrate import METHODS
+
+    methods = dict(METHODS)
+    try:
+        from .integrate.scipy_ivp import bench_methods
+
+        methods.update(bench_methods())
+    except ImportError:  # scipy adapters are optional for the product
+        pass
+    return methods
+
+
+def _method(name: str) -> Method:
+    methods = all_methods()
+    if name not in methods:
+        raise ValueError(f"unknown bench method {name!r}; choose from {sorted(methods)}")
+    return methods[name]
+
+
+@dataclass
+class Timing:
+    """Outcome of integrating one interval set with one method and tolerance."""
+
+    states: list[np.ndarray]  # state at each requested time (flat)
+    wall_s: float  # median wall time of the repeats [s]
+    wall_min_s: float
+    counters: dict[str, int]
+    status: int
+
+
+def integrate_to(
+    method: Method,
+    scene: Scene,
+    y0: np.ndarray,
+    times: Sequence[float],
+    tol: float,
+    repeats: int = 1,
+    max_steps: int = 50_000_000,
+) -> Timing:
+    """Integrate from ``times[0]`` through each later time; time the whole chain."""
+    fparams, iparams = scene.packed()
+    walls = []
+    for _ in range(max(repeats, 1)):
+        y = np.array(y0, dtype=float).ravel()
+        counters = np.zeros(N_COUNTERS, dtype=np.int64)
+        states = []
+        h = 0.0
+        status = STATUS_OK
+        start = time.perf_counter()
+        for t0, t1 in zip(times[:-1], times[1:], strict=True):
+            status, h, _ = method.advance(
+                y, t0, t1, h, tol, tol, fparams, iparams, max_steps, counters
+            )
+            if status != STATUS_OK:
+                break
+            states.append(y.copy())
+        walls.append(time.perf_counter() - start)
+        if status != STATUS_OK:
+            break
+    return Timing(
+        states=states,
+        wall_s=float(np.median(walls)),
+        wall_min_s=float(np.min(walls)),
+        counters=dict(zip(COUNTER_NAMES, (int(c) for c in counters), strict=True)),
+        status=int(status),
+    )
+
+
+def buckled_state(scene: Scene, warm_periods: int) -> np.ndarray:
+    """State (N, dim) at a period end after ``warm_periods`` tight-tolerance periods."""
+    if warm_periods == 0:
+        return initial_positions(scene)
+    warm = scene.replace(
+        {
+            "record.periods": warm_periods,
+            "record.observables": [],
+            "integrator.method": REFERENCE_METHOD,
+            "integrator.rtol": 1e-9,
+            "integrator.atol": 1e-9,
+        }
+    )
+    return simulate(warm, initial_positions(scene)).strobe_positions[-1]
+
+
+def amplification(scene: Scene, y0: np.ndarray, size: float = 1e-8, seed: int = 0) -> dict:
+    """Growth of a small random perturbation over [0, T/2] and [0, T].
+
+    Both trajectories use the reference method and tolerance; the factor is
+    ``max|dy(t)| / max|dy(0)|``.
+    """
+    period = scene.derived().period
+    rng = np.random.default_rng(seed)
+    delta = size * rng.standard_normal(np.size(y0))
+    method = get_method(REFERENCE_METHOD)
+    times = [0.0, period / 2, period]
+    base = integrate_to(method, scene, y0, times, REFERENCE_TOL)
+    pert = integrate_to(method, scene, np.ravel(y0) + delta, times, REFERENCE_TOL)
+    d0 = np.abs(delta).max()
+    return {
+        "half": float(np.abs(pert.states[0] - base.states[0]).max() / d0),
+        "period": float(np.abs(pert.states[1] - base.states[1]).max() / d0),
+    }
+
+
+def probe_cost(method: Method, scene: Scene, y0: np.ndarray, tol: float, fraction=0.01) -> float:
+    """Wall time per period extrapolated from a run over ``fraction`` of a period."""
+    period = scene.derived().period
+    integrate_to(method, scene, y0, [0.0, 1e-6 * period], tol)  # compile, warm caches
+    run = integrate_to(method, scene, y0, [0.0, fraction * period], tol)
+    return run.wall_s / fraction
+
+
+def work_precision(
+    scenes: dict[str, Scene],
+    methods: Sequence[str],
+    tolerances: Sequence[float],
+    *,
+    warm_periods: dict[str, int] | int = 3,
+    repeats: int = 3,
+    budget_s: float = 60.0,
+    progress: Callable[[str], None] | None = None,
+) -> xr.Dataset:
+    """Error at T/2 and T, wall time per period and counters, per case, method and tolerance.
+
+    ``warm_periods`` (per case or one for all) is the number of periods run
+    before the measured one: 0 starts from the scene's perturbed straight
+    filament, more from a buckled state.
+    """
+    say = progress or (lambda msg: None)
+    cases = list(scenes)
+    shape = (len(cases), len(methods), len(tolerances))
+    err_half = np.full(shape, np.nan)
+    err_period = np.full(shape, np.nan)
+    wall = np.full(shape, np.nan)
+    wall_min = np.full(shape, np.nan)
+    status = np.full(shape, -1, dtype=np.int64)
+    counters = {name: np.full(shape, -1, dtype=np.int64) for name in COUNTER_NAMES}
+    amp_half = np.full(len(cases), np.nan)
+    amp_period = np.full(len(cases), np.nan)
+    ref_check = np.full(len(cases), np.nan)
+    mubar = np.array([scenes[c].derived().mubar for c in cases])
+    skipped: list[str] = []
+    for ci, case in enumerate(cases):
+        scene = scenes[case]
+        period = scene.derived().period
+        warm = warm_periods[case] if isinstance(warm_periods, dict) else warm_periods
+        y0 = buckled_state(scene, warm).ravel()
+        times = [0.0, period / 2, period]
+        say(f"[{case}] reference ({REFERENCE_METHOD}, tol {REFERENCE_TOL:g})")
+        ref = integrate_to(get_method(REFERENCE_METHOD), scene, y0, times, REFERENCE_TOL)
+        # the reference's own error, judged against a 10x looser run of itself
+        looser = integrate_to(get_method(REFERENCE_METHOD), scene, y0, times, 10 * REFERENCE_TOL)
+        ref_check[ci] = float(np.abs(looser.states[0] - ref.states[0]).max())
+        amp = amplification(scene, y0)
+        amp_half[ci], amp_period[ci] = amp["half"], amp["period"]
+        for mi, name in enumerate(methods):
+            method = _method(name)
+            cost = probe_cost(method, scene, y0, max(tolerances))
+            if cost > budget_s:
+                skipped.append(f"{case}:{name} (probed {cost:.3g} s/period > {budget_s:g} s)")
+                say(f"[{case}] skip {name}: probed {cost:.3g} s per period")
+                continue
+            for ti, tol in enumerate(tolerances):
+                run = integrate_to(method, scene, y0, times, tol, repeats=1)  # warm-up
+                if run.status == STATUS_OK and repeats > 1:
+                    run = integrate_to(method, scene, y0, times, tol, repeats=repeats)
+                status[ci, mi, ti] = run.status
+                for key, val in run.counters.items():
+                    counters[key][ci, mi, ti] = val
+                if run.status != STATUS_OK:
+                    say(f"[{case}] {name} tol {tol:g}: failed with status {run.status}")
+                    continue
+                err_half[ci, mi, ti] = np.abs(run.states[0] - ref.states[0]).max()
+                err_period[ci, mi, ti] = np.abs(run.states[1] - ref.states[1]).max()
+                wall[ci, mi, ti] = run.wall_s
+                wall_min[ci, mi, ti] = run.wall_min_s
+                say(
+                    f"[{case}] {name:12s} tol {tol:8.1e}: err(T/2) {err_half[ci, mi, ti]:9.3e} "
+                    f"wall/period {run.wall_s * 1e3:9.3f} ms steps {run.counters['n_steps']}"
+                )
+    dims = ("case", "method", "tol")
+    data_vars = {
+        "error_half": (dims, err_half, {"units": "length", "long_name": "max bead error at T/2"}),
+        "error_period": (dims, err_period, {"units": "length", "long_name": "max bead error at T"}),
+        "wall_time": (dims, wall, {"units": "s", "long_name": "median wall time per period"}),
+        "wall_time_min": (dims, wall_min, {"units": "s", "long_name": "min wall time per period"}),
+        "status": (dims, status, {"long_name": "integrator status (0 ok, -1 not run)"}),
+        "amplification_half": (
+            ("case",),
+            amp_half,
+            {"units": "1", "long_name": "growth of a perturbation over [0, T/2]"},
+        ),
+        "amplification_period": (
+            ("case",),
+            amp_period,
+            {"units": "1", "long_name": "growth of a perturbation over [0, T]"},
+        ),
+        "reference_error": (
+            ("case",),
+            ref_check,
+            {"units": "length", "long_name": "reference vs 10x looser reference at T/2"},
+        ),
+    }
+    for key, arr in counters.items():
+        data_vars[key] = (dims, arr, {"long_name": f"integrator counter {key} per period"})
+    ds = xr.Dataset(
+        data_vars,
+        coords={
+            "case": cases,
+            "method": list(methods),
+            "tol": ("tol", np.asarray(tolerances, dtype=float), {"long_name": "rtol = atol"}),
+            "mubar": ("case", mubar),
+            "warm_periods": (
+                "case",
+                np.array(
+                    [
+                        warm_periods[c] if isinstance(warm_periods, dict) else warm_periods
+                        for c in cases
+                    ]
+                ),
+            ),
+        },
+    )
+    ds.attrs.update(_bench_attrs(scenes, repeats, budget_s))
+    ds.attrs["skipped"] = "; ".join(skipped)
+    return ds
+
+
+def _bench_attrs(scenes: dict[str, Scene], repeats: int, budget_s: float):
+    from .io import provenance, scene_attrs
+
+    first = next(iter(scenes.values()))
+    attrs = {f"base.{k}": v for k, v in scene_attrs(first).items() if k != "scene_yaml"}
+    attrs.update(provenance())
+    attrs.update(
+        {
+            "reference_method": REFERENCE_METHOD,
+            "reference_tol": REFERENCE_TOL,
+            "repeats": repeats,
+            "budget_s": budget_s,
+        }
+    )
+    return attrs
+
+
+def spatial_study(
+    scene: Scene,
+    n_beads: Sequence[int],
+    tol: float,
+    *,
+    repeats: int = 3,
+    progress: Callable[[str], None] | None = None,
+) -> xr.Dataset:
+    """Theta after one period from the perturbed straight state, and cost per period, vs N.
+
+    The bead diameter is scaled with the bond length (``d/a`` fixed) so that
+    the drag per unit length, and hence the continuum limit, stays the same.
+    """
+    from .shape import theta
+
+    say = progress or (lambda msg: None)
+    base = scene.filament
+    ratio = base.bead_diameter / (base.length / (base.n_beads - 1))
+    thetas, walls, steps, lengths = [], [], [], []
+    for n in n_beads:
+        d = ratio * base.length / (n - 1)
+        sc = scene.replace({"filament.n_beads": int(n), "filament.bead_diameter": d})
+        method = get_method(sc.integrator.method)
+        y0 = initial_positions(sc).ravel()
+        period = sc.derived().period
+        integrate_to(method, sc, y0, [0.0, 1e-6 * period], tol)  # compile
+        run = integrate_to(method, sc, y0, [0.0, period], tol, repeats=repeats)
+        end = run.states[-1].reshape(n, sc.filament.dim) if run.states else None
+        thetas.append(theta(end) if end is not None else np.nan)
+        lengths.append(
+            float(np.linalg.norm(np.diff(end, axis=0), axis=1).sum()) if end is not None else np.nan
+        )
+        walls.append(run.wall_s)
+        steps.append(run.counters["n_steps"])
+        say(f"N = {n:5d}: Theta(T) = {thetas[-1]:+.6f}, {run.wall_s * 1e3:.2f} ms/period")
+    ds = xr.Dataset(
+        {
+            "theta": ("n_beads", np.array(thetas), {"units": "rad", "long_name": "Theta at t = T"}),
+            "wall_time": (
+                "n_beads",
+                np.array(walls),
+                {"units": "s", "long_name": "wall time per period"},
+            ),
+            "n_steps": ("n_beads", np.array(steps), {"long_name": "steps per period"}),
+            "length": (
+                "n_beads",
+                np.array(lengths),
+                {"units": "length", "long_name": "contour length at T"},
+            ),
+        },
+        coords={"n_beads": np.asarray(n_beads)},
+    )
+    ds.attrs.update(_bench_attrs({"spatial": scene}, repeats, np.inf))
+    ds.attrs["tol"] = tol
+    return ds
+
+
+def stiffness_study(
+    scene: Scene,
+    mubars: Sequence[float],
+    methods: Sequence[str],
+    tol: float,
+    *,
+    warm_periods: int = 3,
+    budget_s: float = 60.0,
+    progress: Callable[[str], None] | None = None,
+) -> xr.Dataset:
+    """Steps and wall time per period against mubar, per method, at one tolerance."""
+    say = progress or (lambda msg: None)
+    steps = np.full((len(mubars), len(methods)), -1, dtype=np.int64)
+    walls = np.full((len(mubars), len(methods)), np.nan)
+    for i, mu in enumerate(mubars):
+        sc = scene.replace({"filament.mubar": float(mu)})
+        y0 = buckled_state(sc, warm_periods).ravel()
+        period = sc.derived().period
+        for j, name in enumerate(methods):
+            method = _method(name)
+            cost = probe_cost(method, sc, y0, tol)
+            if cost > budget_s:
+                say(f"mubar {mu:.3g}: skip {name} (probed {cost:.3g} s/period)")
+                continue
+            run = integrate_to(method, sc, y0, [0.0, period], tol)
+            if run.status == STATUS_OK:
+                steps[i, j] = run.counters["n_steps"]
+                walls[i, j] = run.wall_s
+            say(f"mubar {mu:.3g} {name:12s}: {steps[i, j]} steps, {walls[i, j] * 1e3:.2f} ms")
+    ds = xr.Dataset(
+        {
+            "n_steps": (
+                ("mubar", "method"),
+                steps,
+                {"long_name": "steps per period (-1: not run)"},
+            ),
+            "wall_time": (
+                ("mubar", "method"),
+                walls,
+                {"units": "s", "long_name": "wall time per period"},
+            ),
+        },
+        coords={"mubar": np.asarray(mubars, dtype=float), "method": list(methods)},
+    )
+    ds.attrs.update(_bench_attrs({"stiffness": scene}, 1, budget_s))
+    ds.attrs["tol"] = tol
+    ds.attrs["warm_periods"] = warm_periods
+    return ds
+
+
+STUDIES = ("work_precision", "spatial", "stiffness")
+
+
+def run_study(
+    study: str,
+    spec: dict,
+    base_scene: dict | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> xr.Dataset:
+    """Run one study from its config ``spec`` (see ``bench:`` in config/config.yaml)."""
+    base = Scene.from_dict(base_scene or {})
+    if study == "work_precision":
+        scenes, warm = {}, {}
+        for case in spec["cases"]:
+            name = f"mubar{case['mubar']:.3g}-warm{case.get('warm_periods', 0)}"
+            scenes[name] = base.replace({"filament.mubar": float(case["mubar"])})
+            warm[name] = int(case.get("warm_periods", 0))
+        return work_precision(
+            scenes,
+            spec["methods"],
+            [float(t) for t in spec["tolerances"]],
+            warm_periods=warm,
+            repeats=int(spec.get("repeats", 3)),
+            budget_s=float(spec.get("budget_s", 60.0)),
+            progress=progress,
+        )
+    if study == "spatial":
+        scene = base.replace({"filament.mubar": float(spec["mubar"])})
+        return spatial_study(
+            scene,
+            [int(n) for n in spec["n_beads"]],
+            float(spec["tol"]),
+            repeats=int(spec.get("repeats", 3)),
+            progress=progress,
+        )
+    if study == "stiffness":
+        return stiffness_study(
+            base,
+            [float(m) for m in spec["mubar"]],
+            spec["methods"],
+            float(spec["tol"]),
+            warm_periods=int(spec.get("warm_periods", 3)),
+            budget_s=float(spec.get("budget_s", 60.0)),
+            progress=progress,
+        )
+    raise ValueError(f"unknown study {study!r}; choose one of {STUDIES}")

@@ -1,0 +1,185 @@
+"""The stroboscopic (period) map and the sequences it produces.
+
+The flow ``U0 = S sin(omega t) y x_hat`` is T-periodic, so the state at
+``t = nT`` determines the state at ``(n+1)T`` through one map ``F``:
+integrate exactly one period from ``t = 0`` (PHYSICS.md, "Shape, maps and
+cycles"). :func:`period_map` is ``F^n`` as a pure function of the bead
+positions: every call starts at ``t = 0`` with the scene's own first step,
+so two calls on the same input give bitwise identical output and nothing
+carries over between calls.
+
+The shape (curvature) is what the paper studies; rigid translations are an
+exact symmetry of ``F`` with local drag (a shift ``c`` gives ``F(x + c) =
+F(x) + c``, because ``int_0^T S sin(omega t) dt = 0``), and rigid rotations
+are neutral to leading order (a rigid rod's Jeffery orbit comes back after
+a period of zero net strain). :func:`remove_rigid_motion` projects such
+motions out of a perturbation, which is what a Lyapunov exponent of the
+shape needs (:func:`filsim.phases.filament_lyapunov`).
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Callable
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import shape
+from .scene import Scene
+from .simulate import RunResult, simulate
+
+__all__ = [
+    "curvature_sequence",
+    "flat_period_map",
+    "period_map",
+    "remove_rigid_motion",
+    "theta_sequence",
+]
+
+
+@lru_cache(maxsize=64)
+def _strobe_scene(scene: Scene, n_periods: int) -> Scene:
+    """``scene`` set to run ``n_periods`` periods, period ends only, no observables.
+
+    Cached: a scene is frozen, so this is a memo of a pure function, not state.
+    """
+    return scene.replace(
+        {
+            "record.periods": n_periods,
+            "record.samples_per_period": 0,
+            "record.observables": [],
+        }
+    )
+
+
+def period_map(scene: Scene, positions: NDArray[np.float64], n_periods: int = 1) -> np.ndarray:
+    """Apply the stroboscopic map ``n_periods`` times: positions at ``t = n_periods T``.
+
+    Parameters
+    ----------
+    scene
+        What to integrate (filament, fluid, flow, integrator and tolerances);
+        its ``record`` and ``initial`` sections are ignored.
+    positions
+        Bead positions ``(N, dim)`` at ``t = 0`` [length]; not modified.
+    n_periods
+        Number of periods ``n >= 0`` (``0`` returns a copy).
+
+    Returns
+    -------
+    ndarray
+        Bead positions ``(N, dim)`` at ``t = n T`` [length], a new array.
+
+    Notes
+    -----
+    The integration always starts at ``t = 0`` with the scene's
+    ``integrator.first_step``, so the result depends on ``positions`` only.
+    ``period_map(x, 2)`` integrates ``[0, T]`` then ``[T, 2T]`` with the step
+    size carried across ``T``; ``period_map(period_map(x, 1), 1)`` restarts
+    the step control at ``t = 0``. Both are valid solutions of the same
+    problem and agree to the integrator's global error, not bitwise.
+    Raises :class:`filsim.simulate.SimulationError` if the integrator fails.
+    """
+    try:
+        n = operator.index(n_periods)
+    except TypeError:
+        raise ValueError(f"`n_periods` must be an integer, got {n_periods!r}") from None
+    if n < 0:
+        raise ValueError(f"`n_periods` must be >= 0, got {n}")
+    positions = np.asarray(positions, dtype=np.float64)
+    if n == 0:
+        return positions.copy()
+    result = simulate(_strobe_scene(scene, n), positions)
+    return result.strobe_positions[-1].copy()
+
+
+def flat_period_map(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
+    """The one-period map on flattened positions ``(N*dim,) -> (N*dim,)``.
+
+    A closure over ``scene`` only (no state), for generic map tools such as
+    :func:`filsim.phases.lyapunov_exponent`.
+    """
+    n_beads, dim = scene.filament.n_beads, scene.filament.dim
+
+    def step(x: np.ndarray) -> np.ndarray:
+        return period_map(scene, np.reshape(x, (n_beads, dim))).ravel()
+
+    return step
+
+
+def remove_rigid_motion(delta: NDArray[np.float64], reference: NDArray[np.float64]) -> np.ndarray:
+    """Project the rigid-body part out of a small displacement of ``reference``.
+
+    Parameters
+    ----------
+    delta
+        Displacement ``(N, dim)`` of the beads [length].
+    reference
+        Positions ``(N, dim)`` it displaces [length].
+
+    Returns
+    -------
+    ndarray
+        ``delta`` minus its least-squares (Euclidean) projection on the
+        rigid motions of ``reference``: a uniform translation and an
+        infinitesimal rotation about the centroid (``omega x r_i``). The
+        result is orthogonal to all of them; to first order in ``delta`` its
+        norm is the distance of ``reference + delta`` from the set of rigidly
+        moved copies of ``reference``. Rotations the shape does not have (about
+        the axis of a straight 3-D filament) are handled by a least-squares
+        solve.
+    """
+    delta = np.asarray(delta, dtype=np.float64)
+    reference = np.asarray(reference, dtype=np.float64)
+    if delta.shape != reference.shape or delta.ndim != 2 or delta.shape[1] not in (2, 3):
+        raise ValueError(
+            f"`delta` {delta.shape} and `reference` {reference.shape} must both be (N, 2 or 3)"
+        )
+    out = delta - delta.mean(axis=0)
+    r = reference - reference.mean(axis=0)
+    if reference.shape[1] == 2:
+        modes = np.stack([-r[:, 1], r[:, 0]], axis=1)[None]  # z x r, (1, N, 2)
+    else:
+        unit = np.eye(3)
+        modes = np.stack([np.cross(unit[k], r) for k in range(3)])  # (3, N, 3)
+    basis = modes.reshape(modes.shape[0], -1).T  # (N*dim, n_rot)
+    coef, *_ = np.linalg.lstsq(basis, out.ravel(), rcond=None)
+    return out - (basis @ coef).reshape(out.shape)
+
+
+def _positions_of(run) -> np.ndarray:
+    if isinstance(run, RunResult):
+        return np.asarray(run.strobe_positions)
+    if "position" in run:
+        return np.asarray(run["position"].values)
+    raise ValueError("`run` has no strobe positions: pass a RunResult or a filsim run Dataset")
+
+
+def theta_sequence(run) -> np.ndarray:
+    """Theta_n (radians) at the period ends, shape ``(P+1,)``.
+
+    ``run`` is a :class:`filsim.simulate.RunResult` or a Dataset from
+    :func:`filsim.io.run_to_dataset`; its ``theta`` variable is used when
+    present, otherwise Theta is computed from the strobe positions.
+    """
+    if not isinstance(run, RunResult) and "theta" in run:
+        return np.asarray(run["theta"].values, dtype=np.float64)
+    return np.atleast_1d(shape.theta(_positions_of(run)))
+
+
+def curvature_sequence(run) -> np.ndarray:
+    """Curvature kappa_n (1/length) at the period ends, shape ``(P+1, N-2)``.
+
+    Like :func:`theta_sequence`: the ``curvature`` variable of a run Dataset
+    when present, otherwise computed from the strobe positions with the rest
+    bond length ``a = L/(N-1)`` of the run's scene.
+    """
+    if isinstance(run, RunResult):
+        rest = run.scene.derived().rest_length
+    else:
+        if "curvature" in run:
+            return np.asarray(run["curvature"].values, dtype=np.float64)
+        rest = float(run.attrs["derived.rest_length"])
+    return shape.curvature(_positions_of(run), rest)

@@ -40,3 +40,32 @@ runs:
 
 figures:
   max_shapes: 6           # period ends drawn per shapes figure
+
+# What accuracy costs (`filsim bench`; results/bench/*.nc and figures). Error is
+# the largest bead displacement from a rodas4 reference at tolerance 1e-11,
+# measured at T/2; wall times are per period, medians of `repeats` runs.
+bench:
+  work_precision:
+    cases:                # warm_periods 0: perturbed straight start; 3: buckled state
+      - {mubar: 3.35e+4, warm_periods: 0}
+      - {mubar: 3.35e+5, warm_periods: 0}
+      - {mubar: 3.35e+6, warm_periods: 0}
+      - {mubar: 3.35e+5, warm_periods: 3}
+      - {mubar: 3.35e+6, warm_periods: 3}
+    methods: [rodas4, rodas3, cvode, scipy_lsoda, scipy_bdf, scipy_radau, cash_karp]
+    tolerances: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9]   # rtol = atol [length]
+    method_tolerances:    # the explicit method is held by stability: one tolerance is enough
+      cash_karp: [1.0e-6]
+    repeats: 3            # timing repeats (median)
+    budget_s: 200         # skip a method whose probed cost per period exceeds this [s]
+  spatial:                # Theta(T) and cost per period against N (d/a kept fixed)
+    mubar: 3.35e+4
+    n_beads: [32, 64, 128, 256, 512, 1024]
+    tol: 1.0e-6
+    repeats: 3
+  stiffness:              # steps per period against mubar
+    mubar: [1.256e+4, 3.35e+4, 1.0e+5, 3.35e+5, 1.0e+6, 3.35e+6, 1.0e+7, 3.35e+7]
+    methods: [rodas4, rodas3, cvode, cash_karp]
+    tol: 1.0e-6
+    warm_periods: 3
+    budget_s: 30

@@ -21,3 +21,25 @@ runs:
 
 figures:
   max_shapes: 3
+
+bench:
+  work_precision:
+    cases:
+      - {mubar: 3.35e+5, warm_periods: 0}
+    methods: [rodas4, rodas3, cvode, cash_karp]
+    tolerances: [1.0e-4, 1.0e-6]
+    method_tolerances:
+      cash_karp: [1.0e-6]
+    repeats: 1
+    budget_s: 20
+  spatial:
+    mubar: 3.35e+4
+    n_beads: [8, 16, 32]
+    tol: 1.0e-5
+    repeats: 1
+  stiffness:
+    mubar: [3.35e+4, 3.35e+5]
+    methods: [rodas4, cash_karp]
+    tol: 1.0e-5
+    warm_periods: 1
+    budget_s: 20

@@ -225,8 +225,9 @@ def test_rosenbrock_linear_stability(tab):
 # bent by a mode-1 perturbation plus noise so that the motion is nonlinear and every
 # bead moves. Integrated over half a period, where the flow reverses.
 #   mubar = 1e5: |lambda_max| ~ 8, non-stiff over t = T/2 (h lambda <= 1.3 at 10 steps);
-#   mubar = 1e4: |lambda_max| ~ 80, mildly stiff (h lambda ~ 6 at 20 steps, beyond the
-#   explicit stability limit h lambda ~ 3.7, and ~ 0.8 at 160 steps).
+#   mubar = 1e4: |lambda_max| ~ 80, mildly stiff: h lambda ~ 6 at 20 steps, where the
+#   explicit method diverges (its stability limit is h lambda ~ 3.7), 3 at 40 steps and
+#   0.4 at 320 steps.
 CONVERGENCE_SCENE = {
     "filament": {"n_beads": 8, "bead_diameter": 0.18},
     "flow": {"kind": "periodic_shear"},
@@ -234,13 +235,13 @@ CONVERGENCE_SCENE = {
 }
 
 
-@functools.lru_cache(maxsize=None)
-def convergence_problem(mubar):
-    """(fparams, iparams, y0, t_end, reference y(t_end))."""
+@functools.cache
+def convergence_problem(mubar, periods=0.5):
+    """(fparams, iparams, y0, t_end, reference y(t_end)) with t_end = periods * T."""
     scene = Scene.from_dict(CONVERGENCE_SCENE).replace({"filament.mubar": mubar})
     fparams, iparams = scene.packed()
     y0 = initial_positions(scene).ravel()
-    t_end = 0.5 * scene.derived().period
+    t_end = periods * scene.derived().period
 
     def f(t, y):
         out = np.empty_like(y)
@@ -262,7 +263,8 @@ def stiffness(mubar):
     return np.abs(np.linalg.eigvals(band_to_dense(band, y0.size, half))).max()
 
 
-def fixed_step_error(method, mubar, n_steps):
+def fixed_step_error(method, mubar, n_steps, must_succeed=True):
+    """Max-norm global error at t_end of ``n_steps`` equal steps (inf if the state blew up)."""
     fparams, iparams, y0, t_end, ref = convergence_problem(mubar)
     advance = METHODS[method].advance
     y = y0.copy()
@@ -271,6 +273,8 @@ def fixed_step_error(method, mubar, n_steps):
     for t0, t1 in zip(times[:-1], times[1:], strict=True):
         # rtol 0.1 and atol 1e10: the scaled error norm is ~1e-10, every step is accepted
         status, _, t_reached = advance(y, t0, t1, t1 - t0, 0.1, 1e10, fparams, iparams, 2, counters)
+        if not must_succeed and status != STATUS_OK:
+            return np.inf  # a non-finite trial state is rejected: the method diverged
         assert status == STATUS_OK and t_reached == t1
     assert counters[C_STEPS] == n_steps and counters[C_REJECTED] == 0
     return np.abs(y - ref).max()
@@ -281,43 +285,56 @@ def fitted_slope(x, y):
 
 
 @pytest.mark.parametrize(
-    ("method", "mubar", "steps"),
-    [
-        # errors 5e-8 .. 1.4e-12: above the reference error, below the pre-asymptotic range
-        ("cash_karp", 1e5, [10, 20, 40, 80]),
-        ("rodas3", 1e5, [20, 40, 80, 160]),
-        ("rodas4", 1e5, [20, 40, 80, 160]),
-        ("rodas3", 1e4, [20, 40, 80, 160]),
-        ("rodas4", 1e4, [20, 40, 80, 160]),
-    ],
+    ("method", "steps"),
+    [("cash_karp", [10, 20, 40, 80]), ("rodas3", [20, 40, 80, 160]), ("rodas4", [20, 40, 80, 160])],
 )
-def test_fixed_step_global_error_falls_at_design_order(method, mubar, steps):
-    errors = np.array([fixed_step_error(method, mubar, n) for n in steps])
-    assert errors.min() > 1e-12  # well above the reference's own error
+def test_fixed_step_order_non_stiff(method, steps):
+    """Non-stiff case: the fitted order is the design order within 0.2."""
+    errors = np.array([fixed_step_error(method, 1e5, n) for n in steps])
+    assert errors.min() > 1e-12  # well above the reference's own error (~1e-14)
     order = METHODS[method].order
-    # a least-squares fit over three doublings; the next term of the error expansion,
-    # O(h^{p+1}), shifts the fitted slope by a few tenths at most in this range
+    # least squares over three doublings in the asymptotic range: the next term of the
+    # error expansion, O(h^{p+1}), shifts the fitted slope by about 0.1 here
     assert fitted_slope(steps, errors) == pytest.approx(-order, abs=0.2), errors
 
 
+@pytest.mark.parametrize("method", ["rodas3", "rodas4"])
+def test_fixed_step_order_mildly_stiff(method):
+    """Mildly stiff case (h lambda_max from 3 down to 0.4): at least the design order.
+
+    RODAS3 shows order 3.0 here. RODAS4 shows 4.3-4.5 (local slopes 3.7-4.5 between
+    doublings): in this range the components with h lambda ~ 1 contribute errors that fall
+    faster than h^4, so the observed order approaches 4 from above only for h lambda << 1
+    (at mubar = 1e5 above it is 4.1). Assert at least p - 0.2 and at most p + 0.7.
+    """
+    steps = [40, 80, 160, 320]
+    errors = np.array([fixed_step_error(method, 1e4, n) for n in steps])
+    assert errors.min() > 1e-12
+    order = METHODS[method].order
+    assert -(order + 0.7) <= fitted_slope(steps, errors) <= -(order - 0.2), errors
+
+
 def test_mildly_stiff_case_is_stiff_for_the_explicit_method():
-    """The mubar = 1e4 case above is beyond Cash-Karp's stability at 20 steps."""
+    """The mubar = 1e4 case is beyond Cash-Karp's stability at 20 steps; mubar = 1e5 is not."""
     _, _, _, t_end, _ = convergence_problem(1e4)
     assert stiffness(1e4) * t_end / 20 > 4.0
     assert stiffness(1e5) * t_end / 10 < 1.5
-    assert fixed_step_error("cash_karp", 1e4, 20) > 1e3 * fixed_step_error("rodas4", 1e4, 20)
+    explicit = fixed_step_error("cash_karp", 1e4, 20, must_succeed=False)
+    assert explicit > 1e3 * fixed_step_error("rodas4", 1e4, 20)
 
 
-@pytest.mark.parametrize(
-    ("method", "mubar"), [("cash_karp", 1e5), ("rodas3", 1e4), ("rodas4", 1e4)]
-)
-def test_adaptive_error_is_proportional_to_tolerance(method, mubar):
+@pytest.mark.parametrize("method", NATIVE)
+def test_adaptive_error_is_proportional_to_tolerance(method):
     """Error-per-step control with local extrapolation: the local error estimate is
     O(h^{p_hat + 1}) = tol, so h ~ tol^{1/(p_hat + 1)} and the global error of the order-p
     solution is ~ h^p ~ tol^{p/(p_hat + 1)} = tol^1 for all three methods (p_hat = p - 1).
-    A wrong controller exponent or a wrong error estimate breaks the proportionality."""
-    fparams, iparams, y0, t_end, ref = convergence_problem(mubar)
-    tolerances = 10.0 ** -np.arange(5.0, 10.0)
+    A wrong controller exponent or a wrong error estimate breaks the proportionality.
+
+    Over one period (20 to 3000 steps) the fitted exponent is 0.95-0.98; the start-up of the
+    controller (first-step guess, growth limit 5 per step) is what keeps it below 1.
+    """
+    fparams, iparams, y0, t_end, ref = convergence_problem(1e5, periods=1.0)
+    tolerances = 10.0 ** -np.arange(6.0, 11.0)
     errors = []
     for tol in tolerances:
         y = y0.copy()
@@ -329,9 +346,9 @@ def test_adaptive_error_is_proportional_to_tolerance(method, mubar):
         errors.append(np.abs(y - ref).max())
     errors = np.array(errors)
     assert np.all(np.diff(errors) < 0)
-    assert fitted_slope(tolerances, errors) == pytest.approx(1.0, abs=0.2), errors
+    assert fitted_slope(tolerances, errors) == pytest.approx(1.0, abs=0.15), errors
     # and the error stays within a modest multiple of the tolerance (|y| <= 0.7 here)
-    assert np.all(errors < 20 * tolerances)
+    assert np.all(errors < 10 * tolerances)
 
 
 # --------------------------------------------------------------------------

@@ -286,6 +286,8 @@ def test_classify_straight(rng):
     result = classify(fake_run(1e-8 * rng.normal(size=(30, ARC.size))), **KW)
     assert result.label == "straight" and result.period == 1
     assert result.max_curvature_L < 1e-3 and result.valid and result.first_crossing == -1
+    # noise is measured against the straight threshold, not against itself
+    assert result.residual < 1e-3
 
 
 def test_classify_straight_needs_every_sample(rng):

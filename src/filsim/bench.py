@@ -141,7 +141,7 @@ def amplification(scene: Scene, y0: np.ndarray, size: float = 1e-8, seed: int = 
     }
 
 
-def probe_cost(method: Method, scene: Scene, y0: np.ndarray, tol: float, fraction=0.01) -> float:
+def probe_cost(method: Method, scene: Scene, y0: np.ndarray, tol: float, fraction=0.05) -> float:
     """Wall time per period extrapolated from a run over ``fraction`` of a period."""
     period = scene.derived().period
     integrate_to(method, scene, y0, [0.0, 1e-6 * period], tol)  # compile, warm caches
@@ -157,14 +157,19 @@ def work_precision(
     warm_periods: dict[str, int] | int = 3,
     repeats: int = 3,
     budget_s: float = 60.0,
+    method_tolerances: dict[str, Sequence[float]] | None = None,
+    single_run_s: float = 5.0,
     progress: Callable[[str], None] | None = None,
 ) -> xr.Dataset:
     """Error at T/2 and T, wall time per period and counters, per case, method and tolerance.
 
     ``warm_periods`` (per case or one for all) is the number of periods run
     before the measured one: 0 starts from the scene's perturbed straight
-    filament, more from a buckled state.
+    filament, more from a buckled state. ``method_tolerances`` restricts a
+    method to some of the tolerances (the explicit method's cost does not
+    depend on them); a run longer than ``single_run_s`` is timed once.
     """
+    method_tolerances = method_tolerances or {}
     say = progress or (lambda msg: None)
     cases = list(scenes)
     shape = (len(cases), len(methods), len(tolerances))
@@ -200,8 +205,11 @@ def work_precision(
                 say(f"[{case}] skip {name}: probed {cost:.3g} s per period")
                 continue
             for ti, tol in enumerate(tolerances):
+                allowed = method_tolerances.get(name)
+                if allowed is not None and not any(np.isclose(tol, a) for a in allowed):
+                    continue
                 run = integrate_to(method, scene, y0, times, tol, repeats=1)  # warm-up
-                if run.status == STATUS_OK and repeats > 1:
+                if run.status == STATUS_OK and repeats > 1 and run.wall_s < single_run_s:
                     run = integrate_to(method, scene, y0, times, tol, repeats=repeats)
                 status[ci, mi, ti] = run.status
                 for key, val in run.counters.items():
@@ -413,6 +421,7 @@ def run_study(
             warm_periods=warm,
             repeats=int(spec.get("repeats", 3)),
             budget_s=float(spec.get("budget_s", 60.0)),
+            method_tolerances=spec.get("method_tolerances"),
             progress=progress,
         )
     if study == "spatial":

@@ -670,7 +670,7 @@ def classify(
             )
             period, residual, residuals = tail.period, tail.residual, tail.residuals
             settle = transient + start
-            if start > min_aperiodic:
+            if start >= min_aperiodic:
                 label = "complex_transient"
             else:
                 label = "buckled" if period == 1 else "periodic"

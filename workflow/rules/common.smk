@@ -32,4 +32,13 @@ def get_final_output():
         mubar=MUBARS,
         ext=["png", "pdf"],
     )
-    return shapes
+    bench = expand(
+        "results/figures/bench/{study}.{ext}",
+        study=[
+            s
+            for s in ("work_precision", "spatial", "stiffness")
+            if s in config["bench"]
+        ],
+        ext=["png", "pdf"],
+    )
+    return shapes + bench

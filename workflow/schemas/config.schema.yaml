@@ -54,4 +54,51 @@ properties:
         type: integer
         minimum: 1
         default: 6
+  bench:
+    description: benchmark studies (see filsim.bench.run_study)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      work_precision:
+        type: object
+        additionalProperties: false
+        properties:
+          cases:
+            type: array
+            minItems: 1
+            items:
+              type: object
+              additionalProperties: false
+              properties:
+                mubar: {type: number, exclusiveMinimum: 0}
+                warm_periods: {type: integer, minimum: 0, default: 0}
+              required: [mubar]
+          methods: {type: array, minItems: 1, items: {type: string}}
+          tolerances: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
+          method_tolerances:
+            type: object
+            additionalProperties: {type: array, items: {type: number, exclusiveMinimum: 0}}
+          repeats: {type: integer, minimum: 1, default: 3}
+          budget_s: {type: number, exclusiveMinimum: 0, default: 60}
+        required: [cases, methods, tolerances]
+      spatial:
+        type: object
+        additionalProperties: false
+        properties:
+          mubar: {type: number, exclusiveMinimum: 0}
+          n_beads: {type: array, minItems: 1, items: {type: integer, minimum: 3}}
+          tol: {type: number, exclusiveMinimum: 0}
+          repeats: {type: integer, minimum: 1, default: 3}
+        required: [mubar, n_beads, tol]
+      stiffness:
+        type: object
+        additionalProperties: false
+        properties:
+          mubar: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
+          methods: {type: array, minItems: 1, items: {type: string}}
+          tol: {type: number, exclusiveMinimum: 0}
+          warm_periods: {type: integer, minimum: 0, default: 3}
+          budget_s: {type: number, exclusiveMinimum: 0, default: 60}
+        required: [mubar, methods, tol]
 required: [grid]

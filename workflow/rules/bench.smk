@@ -1,0 +1,43 @@
+# What accuracy costs: one job per study, then its figure.
+
+
+rule bench:
+    output:
+        "results/bench/{study}.nc",
+    log:
+        "results/logs/bench/{study}.log",
+    benchmark:
+        "results/benchmarks/bench/{study}.tsv"
+    wildcard_constraints:
+        study="work_precision|spatial|stiffness",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=120,
+    params:
+        spec=lambda wc: config["bench"][wc.study],
+        scene=config["scene"],
+    script:
+        "../scripts/bench.py"
+
+
+rule bench_figure:
+    input:
+        "results/bench/{study}.nc",
+    output:
+        png="results/figures/bench/{study}.png",
+        pdf="results/figures/bench/{study}.pdf",
+    log:
+        "results/logs/bench_figure/{study}.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        study="{study}",
+    script:
+        "../scripts/bench_figure.py"

@@ -1,0 +1,15 @@
+"""Snakemake adapter: run one benchmark study into output[0]."""
+
+from filsim.bench import run_study
+from filsim.io import write_dataset
+from filsim.pipeline import logged
+
+
+def main(wildcards, params, output, log):
+    with logged(log):
+        say = lambda msg: print(msg, flush=True)  # noqa: E731
+        ds = run_study(wildcards.study, params.spec, params.scene, progress=say)
+        write_dataset(ds, output[0])
+
+
+main(snakemake.wildcards, snakemake.params, snakemake.output, snakemake.log[0])

@@ -169,9 +169,7 @@ def test_close_encounter_inside_a_bead_is_counted_and_regular():
     radius = DIAMETER / 2
     inside = np.array([[0.2 * radius, 0.3 * radius, -0.1 * radius]])
     counts = np.zeros(1, dtype=np.int64)
-    u, n_close = tr.tracer_velocity(
-        inside, bead, force, VISCOSITY, DIAMETER, close_counts=counts
-    )
+    u, n_close = tr.tracer_velocity(inside, bead, force, VISCOSITY, DIAMETER, close_counts=counts)
     assert n_close == 1 and counts[0] == 1
     np.testing.assert_allclose(u[0], force[0] / (3 * np.pi * VISCOSITY * DIAMETER), rtol=1e-13)
     tr.tracer_velocity(inside, bead, force, VISCOSITY, DIAMETER, close_counts=counts)

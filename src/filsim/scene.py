@@ -35,6 +35,13 @@ import yaml
 from .integrate import METHODS
 from .model.rhs import DRAG_KINDS, FLOW_KINDS, N_FPARAMS, N_IPARAMS
 
+# K of an "inextensible" filament. Bond strain scales as 1/K: K = 16 lets the
+# length change by 0.5 % (mubar 3.35e5) to 5 % (3.35e6) within a period;
+# K = 1e4 keeps it at 1e-5 to 1e-4, at about ten times the cost per period
+# with rodas4 (stiffer springs make the linearly implicit step fight the
+# springs' geometric nonlinearity: K = 1e5 costs three times more again).
+INEXTENSIBLE_K = 1.0e4
+
 OBSERVABLES = (
     "curvature",
     "theta",
@@ -85,6 +92,9 @@ class Filament:
     mubar: elasto-viscous number 8 pi eta S L^4 / B (or give bending_modulus).
     bending_modulus: B [energy length]. K: stretching-to-bending ratio H a^2/B.
     dim: 2 (planar, the paper) or 3.
+    inextensible: replace the paper's penalty springs (K) by springs with
+    K = INEXTENSIBLE_K (1e4), so stiff that the length changes by 1e-5 to
+    1e-4 over the paper's range; only implicit integrators can afford them.
     """
 
     n_beads: int = 256
@@ -94,6 +104,7 @@ class Filament:
     bending_modulus: float | None = None
     K: float = 16.0
     dim: int = 2
+    inextensible: bool = False
 
     def validate(self) -> None:
         _check_number("filament.n_beads", self.n_beads, minimum=3, integer=True)
@@ -111,6 +122,8 @@ class Filament:
         if self.bending_modulus is not None:
             _check_number("filament.bending_modulus", self.bending_modulus, exclusive_minimum=0)
         _check_number("filament.K", self.K, exclusive_minimum=0)
+        if not isinstance(self.inextensible, bool):
+            _fail("filament.inextensible", self.inextensible, "must be true or false")
         if self.dim not in (2, 3) or isinstance(self.dim, bool):
             _fail("filament.dim", self.dim, "must be 2 or 3")
         rest = self.length / (self.n_beads - 1)
@@ -285,8 +298,20 @@ class Scene:
             section = getattr(self, name)
             _normalise(section)
             section.validate()
+        if self.filament.inextensible and not METHODS[self.integrator.method].implicit:
+            _fail(
+                "integrator.method",
+                self.integrator.method,
+                "an explicit method cannot afford inextensible springs (its step would be "
+                "held below 1e-9 of a period); use an implicit method such as rodas4",
+            )
 
     # ---- conversions -------------------------------------------------
+    @property
+    def stretch_ratio(self) -> float:
+        """The K in force: the scene's, or INEXTENSIBLE_K for an inextensible filament."""
+        return INEXTENSIBLE_K if self.filament.inextensible else float(self.filament.K)
+
     def derived(self) -> Derived:
         fil, fluid, flow = self.filament, self.fluid, self.flow
         rest = fil.length / (fil.n_beads - 1)
@@ -302,7 +327,7 @@ class Scene:
             rest_length=rest,
             bending_modulus=bending,
             mubar=mubar,
-            stretch_modulus=fil.K * bending / rest**2,
+            stretch_modulus=self.stretch_ratio * bending / rest**2,
             mobility=1.0 / (3.0 * math.pi * fluid.viscosity * fil.bead_diameter),
             omega=omega,
             period=2.0 * math.pi / omega,

@@ -1,7 +1,7 @@
 """Passive tracers in the flow of the filament, and the mixing statistics (paper III.C).
 
-Tracer velocity (paper eq. 19, PHYSICS.md "Tracers and mixing")
----------------------------------------------------------------
+Tracer velocity (paper eqs. tracer, Ueuler, Green; PHYSICS.md "Tracers and mixing")
+-----------------------------------------------------------------------------------
 A tracer at ``r`` (always 3-D) moves with
 
     U(r, t) = U0(r, t) + sum_i G(r - R_i) F_i,     U0 = gdot(t) y x_hat,
@@ -77,9 +77,10 @@ Seeding and statistics
 midpoint in a plane ``z = offset`` parallel to the filament's plane (paper
 Fig. 5A). The statistics work on stroboscopic tracer positions ``X(jT)``
 (shape ``(P+1, n, 3)``) with plain numpy: per-cycle displacements
-``dX_j = X((j+1)T) - X(jT)`` (paper eq. 20), net displacements
-``rho(q) = sum_{j<q} dX_j = X(qT) - X(0)`` (eq. 21), the mean square
-displacement ``<|rho|^2>(q)`` (eq. 22) with a log-log slope, and the
+``dX_j = X((j+1)T) - X(jT)`` (paper eq. Dx), net displacements
+``rho(q) = sum_{j<q} dX_j = X(qT) - X(0)`` (eq. rho; the paper sums
+``j = 1..q``, which only shifts the origin by one cycle), the mean square
+displacement ``<|rho|^2>(q)`` (eq. msd) with a log-log slope, and the
 complementary cumulative distribution ``P(|dX_c| >= x)`` of each component
 with maximum-likelihood tail fits (exponential rate, and the Hill estimator
 of a power-law exponent).
@@ -175,7 +176,7 @@ def _velocity_parallel(points, soa, gdot, viscosity, radius, with_filament, out,
     """Write ``U(points)`` (n, 3) into ``out``; add close encounters to ``close_counts`` (n,).
 
     ``U = gdot * y * x_hat + [with_filament] sum_i G(r - R_i) F_i`` (paper
-    eq. 19); bead positions and forces in ``soa`` (:func:`_beads_soa`).
+    eqs. Ueuler, Green); bead positions and forces in ``soa`` (:func:`_beads_soa`).
     Returns the number of tracer-bead pairs with ``R < radius``. Threads
     split the tracers (``prange``).
     """
@@ -779,7 +780,7 @@ def net_displacements(displacements: np.ndarray) -> np.ndarray:
 
 
 def mean_square_displacement(rho: np.ndarray) -> np.ndarray:
-    """``<|rho|^2>(q)`` averaged over tracers (paper eq. 22), shape (P+1,)."""
+    """``<|rho|^2>(q)`` averaged over tracers (paper eq. msd), shape (P+1,)."""
     r = np.asarray(rho, dtype=float)
     if r.ndim != 3:
         raise ValueError(f"`rho` must have shape (P+1, n, dim), got {r.shape}")

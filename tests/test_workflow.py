@@ -88,8 +88,12 @@ def test_smoke_workflow_end_to_end(tmp_path):
             assert ds.attrs["status"] == 0
             assert ds.sizes["strobe"] == 3
             assert int(ds.attrs["filament.n_beads"]) == 16
-    figures = sorted((project / "results" / "figures").rglob("*.png"))
-    assert len(figures) == 2
+    shapes = sorted((project / "results" / "figures" / "shapes").rglob("*.png"))
+    assert len(shapes) == 2
+    for study in ("work_precision", "spatial", "stiffness"):
+        assert (project / "results" / "figures" / "bench" / f"{study}.pdf").is_file()
+        with xr.open_dataset(project / "results" / "bench" / f"{study}.nc") as ds:
+            assert "filsim_version" in ds.attrs
     # a second run has nothing to do
     proc = _run(["-n", "--configfile", "config/smoke.yaml"], project)
     assert "Nothing to be done" in proc.stdout + proc.stderr

@@ -10,6 +10,8 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/bench.smk"
+include: "workflow/rules/phases.smk"
+include: "workflow/rules/theta.smk"
 
 
 rule all:

@@ -36,7 +36,25 @@ grid:
   sigma: [0.75, 1.0, 1.25]
 
 runs:
-  periods: 2              # shear periods per grid point
+  periods: 600            # shear periods per grid-point run (stroboscopic samples)
+
+phases:                   # classification of each run (filsim.phases.classify)
+  transient: 200          # period ends dropped before judging
+  tol: 1.0e-2             # relative shape residual accepted as "repeats" (see PHYSICS.md on
+                          # why the state at t = nT is not known better at large mubar)
+  max_period: 64          # longest period looked for (the window must hold it twice)
+  straight_tol: 1.0e-2    # max |kappa| L below which the filament counts as straight
+  lyapunov_periods: 100   # periods of the two-trajectory Lyapunov estimate (0: skip)
+  lyapunov_eps: 1.0e-3    # norm of the position perturbation over all beads [length]
+
+theta_map:                # fig. 3C: period three in Theta
+  sigma: 0.75
+  mubar: 3.35e+5
+
+bifurcation:              # fig. 4: Theta after the transient over a log-spaced mubar range
+  sigma: 0.75
+  mubar: {start: 3.35e+4, stop: 3.35e+7, num: 40}
+  keep: 100               # period ends plotted per mubar
 
 figures:
   max_shapes: 6           # period ends drawn per shapes figure

@@ -17,7 +17,21 @@ grid:
   sigma: [1.0]
 
 runs:
-  periods: 2
+  periods: 10
+
+phases:
+  transient: 4
+  max_period: 2
+  lyapunov_periods: 3
+
+theta_map:
+  sigma: 1.0
+  mubar: 3.35e+5
+
+bifurcation:
+  sigma: 1.0
+  mubar: {start: 3.35e+4, stop: 3.35e+5, num: 3}
+  keep: 4
 
 figures:
   max_shapes: 3

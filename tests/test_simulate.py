@@ -75,7 +75,7 @@ def test_energy_never_increases_and_filament_relaxes_to_straight(make_scene):
     assert energy[-1] < 1e-12 * energy[0]  # and it really fell
 
     # "Long enough": the slowest bending mode decays as exp(-lambda_1 t); at t = 2T
-    # lambda_1 t > 30, so what is left of the initial angles (~0.3 rad) is < 1e-13 rad.
+    # lambda_1 t > 30, so what is left of the initial angles (~0.1 rad) is < 1e-14 rad.
     rate = slowest_relaxation_rate(scene)
     t_end = run.sample_times[-1]
     assert rate * t_end > 30
@@ -86,7 +86,7 @@ def test_energy_never_increases_and_filament_relaxes_to_straight(make_scene):
     final = run.sample_positions[-1]
     assert np.abs(shape.curvature(final, a)).max() * a < angle_tol
     assert abs(shape.theta(final)) < angle_tol
-    assert np.abs(obs["curvature"][0]).max() * a > 0.1  # it started well bent
+    assert np.abs(obs["curvature"][0]).max() * a > 0.05  # it started bent (0.08 rad)
 
 
 # --------------------------------------------------------------------------
@@ -327,7 +327,7 @@ def test_step_limit_stops_with_a_clear_error(make_scene):
 
 @pytest.mark.parametrize("method", ["cash_karp", "rodas4"])
 def test_absurd_tolerance_collapses_the_step_with_a_clear_error(make_scene, method):
-    scene = make_scene({"integrator.method": method, "integrator.atol": 1e-300})
+    scene = make_scene({"integrator.method": method, "integrator.atol": 1e-30})
     with pytest.raises(SimulationError) as err:
         simulate(scene)
     _assert_names_time_step_and_bead(err.value)

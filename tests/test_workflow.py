@@ -82,12 +82,18 @@ def test_smoke_workflow_end_to_end(tmp_path):
     project = _copy_project(tmp_path)
     _run(["--cores", "2", "--configfile", "config/smoke.yaml"], project)
     runs = sorted((project / "results" / "runs").rglob("*.nc"))
-    assert len(runs) == 2
+    # two grid points, plus the bifurcation range's middle value (its ends are grid points)
+    assert [p.name for p in runs] == ["mubar106000.nc", "mubar33500.nc", "mubar335000.nc"]
     for path in runs:
         with xr.open_dataset(path) as ds:
             assert ds.attrs["status"] == 0
-            assert ds.sizes["strobe"] == 3
+            assert ds.sizes["strobe"] == 11
             assert int(ds.attrs["filament.n_beads"]) == 16
+    with xr.open_dataset(project / "results" / "phases.nc") as ds:
+        assert ds.sizes == {"sigma": 1, "mubar": 2}
+        assert set(ds["phase_code"].values.ravel()) <= set(range(5))
+    for name in ("fig2a_phase_diagram", "fig3c_theta_map", "fig4_bifurcation"):
+        assert (project / "results" / "figures" / f"{name}.png").is_file()
     shapes = sorted((project / "results" / "figures" / "shapes").rglob("*.png"))
     assert len(shapes) == 2
     for study in ("work_precision", "spatial", "stiffness"):

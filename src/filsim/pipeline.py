@@ -21,6 +21,14 @@ def grid_label(value: float) -> str:
     return f"{float(value):.6g}"
 
 
+def log_grid(start: float, stop: float, num: int) -> list[float]:
+    """``num`` log-spaced values from ``start`` to ``stop``, rounded to 3 significant digits."""
+    import numpy as np
+
+    values = np.geomspace(float(start), float(stop), int(num))
+    return [float(f"{v:.3g}") for v in values]
+
+
 def point_scene(base: dict[str, Any] | None, *, mubar: float, sigma: float, periods: int) -> dict:
     """Scene dictionary of one grid point: ``base`` with the point and run length set.
 
@@ -68,3 +76,117 @@ def simulate_scene_to_file(scene_dict: dict[str, Any], output: str | Path) -> No
         f"wrote {output}: {result.counters} in {result.wall_time_s:.3g} s",
         file=sys.stderr,
     )
+
+
+def classify_run_to_file(run_path: str | Path, params: dict[str, Any], output: str | Path) -> None:
+    """Classify one run into the paper's phases and write the verdict with its evidence.
+
+    ``params``: ``transient``, ``tol``, ``max_period``, ``straight_tol`` and
+    ``lyapunov_periods`` (0 skips the Lyapunov exponent; otherwise it is
+    estimated over that many periods from the run's last state).
+    """
+    import numpy as np
+
+    from .io import read_run, scene_from_dataset, write_dataset
+    from .phases import classify, filament_lyapunov, phase_dataset
+
+    run = read_run(run_path)
+    lyapunov = None
+    n_lyap = int(params.get("lyapunov_periods", 0))
+    if n_lyap > 0:
+        scene = scene_from_dataset(run)
+        last = np.asarray(run["position"].isel(strobe=-1).values)
+        lyapunov = filament_lyapunov(
+            scene,
+            last,
+            n_steps=n_lyap,
+            eps=float(params.get("lyapunov_eps", 1e-5)),
+            rng=np.random.default_rng(0),
+        )
+    result = classify(
+        run,
+        transient=int(params["transient"]),
+        tol=float(params["tol"]),
+        max_period=int(params["max_period"]),
+        straight_tol=float(params["straight_tol"]),
+        lyapunov=lyapunov,
+    )
+    point = {
+        "filament.mubar": float(run.attrs["derived.mubar"]),
+        "flow.sigma": float(run.attrs["flow.sigma"]),
+        "run_file": str(run_path),
+        "run_periods": int(run.sizes["strobe"] - 1),
+        "run_wall_time_s": float(run.attrs["wall_time_s"]),
+    }
+    write_dataset(phase_dataset(result, point), output)
+    print(f"{run_path}: {result.label} period {result.period} residual {result.residual:.3g}")
+
+
+def aggregate_phases(paths: list[str | Path], output: str | Path) -> None:
+    """Collect per-point phase files into one (sigma, mubar) dataset."""
+    import numpy as np
+    import xarray as xr
+
+    from .io import provenance, read_dataset, write_dataset
+
+    rows = [read_dataset(p) for p in paths]
+    sigmas = sorted({float(r.attrs["flow.sigma"]) for r in rows})
+    mubars = sorted({float(r.attrs["filament.mubar"]) for r in rows})
+    names = ("phase_code", "period", "residual", "valid", "lyapunov_exponent", "max_curvature_L")
+    grids = {name: np.full((len(sigmas), len(mubars)), np.nan) for name in names}
+    cost = np.full((len(sigmas), len(mubars)), np.nan)
+    for r in rows:
+        i = sigmas.index(float(r.attrs["flow.sigma"]))
+        j = mubars.index(float(r.attrs["filament.mubar"]))
+        for name in names:
+            grids[name][i, j] = float(r[name].values)
+        cost[i, j] = float(r.attrs["run_wall_time_s"]) / max(int(r.attrs["run_periods"]), 1)
+    data = {
+        name: (("sigma", "mubar"), grid, dict(rows[0][name].attrs)) for name, grid in grids.items()
+    }
+    data["wall_time_per_period"] = (
+        ("sigma", "mubar"),
+        cost,
+        {"units": "s", "long_name": "wall time per period of the run"},
+    )
+    ds = xr.Dataset(data, coords={"sigma": sigmas, "mubar": mubars})
+    ds["phase_code"].attrs.update(rows[0]["phase_code"].attrs)
+    ds.attrs.update({k: v for k, v in rows[0].attrs.items() if k.startswith("phases.")})
+    ds.attrs.update(provenance())
+    write_dataset(ds, output)
+
+
+def bifurcation_to_file(
+    paths: list[str | Path], transient: int, keep: int, output: str | Path
+) -> None:
+    """Theta at the last ``keep`` period ends after ``transient``, per mubar (fig. 4 data)."""
+    import numpy as np
+    import xarray as xr
+
+    from .io import provenance, read_run, write_dataset
+
+    mubars, thetas = [], []
+    sigma = None
+    for path in paths:
+        run = read_run(path)
+        sigma = float(run.attrs["flow.sigma"])
+        theta = np.asarray(run["theta"].values)[transient + 1 :]
+        values = np.full(keep, np.nan)
+        tail = theta[-keep:]
+        values[: tail.size] = tail
+        mubars.append(float(run.attrs["derived.mubar"]))
+        thetas.append(values)
+    order = np.argsort(mubars)
+    ds = xr.Dataset(
+        {
+            "theta": (
+                ("mubar", "sample"),
+                np.array(thetas)[order],
+                {"units": "rad", "long_name": "Theta at period ends after the transient"},
+            )
+        },
+        coords={"mubar": np.array(mubars)[order], "sample": np.arange(keep)},
+    )
+    ds.attrs.update(provenance())
+    ds.attrs.update({"flow.sigma": sigma, "transient": transient, "keep": keep})
+    write_dataset(ds, output)

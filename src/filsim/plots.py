@@ -143,3 +143,85 @@ def stiffness_figure(ds: xr.Dataset):
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+PHASE_STYLE = {
+    # phase: (marker, colour, label)
+    "straight": ("o", "0.6", "straight"),
+    "buckled": ("s", "tab:blue", "buckled (period 1)"),
+    "periodic": ("^", "tab:green", "periodic (n > 1)"),
+    "complex": ("*", "tab:red", "complex"),
+    "complex_transient": ("D", "tab:orange", "complex transient"),
+}
+
+
+def phase_diagram_figure(ds: xr.Dataset):
+    """Fig. 2A: phase of each (mubar, sigma) point, periods written next to periodic ones."""
+    from .phases import PHASES
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    sig, mub = np.meshgrid(ds["sigma"].values, ds["mubar"].values, indexing="ij")
+    codes = ds["phase_code"].values
+    for code, phase in enumerate(PHASES):
+        mask = codes == code
+        if not mask.any():
+            continue
+        marker, colour, label = PHASE_STYLE[phase]
+        ax.scatter(mub[mask], sig[mask], marker=marker, c=colour, s=60, label=label, zorder=3)
+    periods = ds["period"].values
+    for (i, j), period in np.ndenumerate(periods):
+        if codes[i, j] == PHASES.index("periodic") and period > 1:
+            ax.annotate(f"{int(period)}", (mub[i, j], sig[i, j]), xytext=(4, 4),
+                        textcoords="offset points", fontsize=7)  # fmt: skip
+    invalid = ds["valid"].values == 0
+    if invalid.any():
+        ax.scatter(mub[invalid], sig[invalid], marker="x", c="k", s=80, label="self-crossing")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$\bar\mu$")
+    ax.set_ylabel(r"$\sigma$")
+    ax.set_title("phase diagram (fig. 2A)")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def theta_map_figure(run: xr.Dataset, transient: int, show: int = 60):
+    """Fig. 3C: Theta_n against n, and the return map Theta_{n+1}(Theta_n) with a cobweb."""
+    theta = np.asarray(run["theta"].values)[transient + 1 :]
+    fig, (ax_n, ax_map) = plt.subplots(1, 2, figsize=(10, 4.2))
+    n = np.arange(theta.size) + transient + 1
+    ax_n.plot(n[-show:], theta[-show:], "o-", ms=3)
+    ax_n.set_xlabel("n (period ends)")
+    ax_n.set_ylabel(r"$\Theta_n$ [rad]")
+    ax_n.set_title(r"$\Theta$ at period ends")
+    ax_map.plot(theta[:-1], theta[1:], ".", ms=4, label=r"$(\Theta_n, \Theta_{n+1})$")
+    web_x, web_y = [], []
+    for a, b in zip(theta[-show:-1], theta[-show + 1 :], strict=False):
+        web_x += [a, a, b]
+        web_y += [a, b, b]
+    ax_map.plot(web_x, web_y, "-", lw=0.6, color="tab:red", alpha=0.7, label="cobweb")
+    lo, hi = float(theta.min()), float(theta.max())
+    pad = 0.05 * (hi - lo + 1e-12)
+    ax_map.plot([lo - pad, hi + pad], [lo - pad, hi + pad], "k--", lw=0.8)
+    ax_map.set_xlabel(r"$\Theta_n$")
+    ax_map.set_ylabel(r"$\Theta_{n+1}$")
+    ax_map.set_title("return map")
+    ax_map.legend(fontsize=8)
+    fig.suptitle(_param_label(run), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def bifurcation_figure(ds: xr.Dataset):
+    """Fig. 4: Theta at period ends after the transient, against mubar."""
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    mub = np.repeat(ds["mubar"].values[:, None], ds.sizes["sample"], axis=1)
+    ax.scatter(mub.ravel(), ds["theta"].values.ravel(), s=2, c="k")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$\bar\mu$")
+    ax.set_ylabel(r"$\Theta$ [rad]")
+    ax.set_title(rf"bifurcation diagram, $\sigma$ = {float(ds.attrs['flow.sigma']):g} (fig. 4)")
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig

@@ -159,8 +159,7 @@ def _check_initial_state(positions0: np.ndarray, fparams, iparams) -> None:
     such a state the integrators' first-step heuristic yields a NaN step that
     no step-size test catches, and the run would spin to ``max_steps``.
     """
-    bond_lengths = np.linalg.norm(np.diff(positions0, axis=0), axis=1)
-    zero = np.flatnonzero(bond_lengths == 0.0)
+    zero = np.flatnonzero(np.all(np.diff(positions0, axis=0) == 0.0, axis=1))
     if zero.size:
         i = int(zero[0])
         raise ValueError(

@@ -59,7 +59,11 @@ sensitivity of the tracer velocity to the bead positions. The tracer error
 norm is, by default, the maximum over tracers of each tracer's 3-component
 RMS scaled error (``atol + rtol |X|``), so a single tracer passing close to a
 bead is not averaged away by the others (``norm="rms"`` gives the usual
-mixed RMS over all tracer coordinates).
+mixed RMS over all tracer coordinates). In the paper's complex phase the
+filament's own trajectory is sensitive: at sigma = 0.75, mubar = 6.7e7 a
+buckling event within one period amplifies filament differences of 1e-9 to
+1e-2, and the tracers follow, so single trajectories agree across filament
+tolerances only up to such events; compare statistics, not trajectories.
 
 Cost per accepted tracer step: 6 velocity evaluations (``n_tracers x N``
 pair interactions each, the dominant cost for the paper's 1024 x 256) and 5
@@ -572,7 +576,8 @@ def advect(
                 break
             last = False
             h_try = min(h, max_step)
-            if t + h_try >= t_end:
+            # land exactly on t_end, never leaving a round-off-sized remainder
+            if t + h_try >= t_end - 2.0 * min_step(t_end):
                 h_try = t_end - t
                 last = True
             if h_try < min_step(t):
@@ -585,7 +590,10 @@ def advect(
             t_prev = t
             close_step[:] = 0
             for s in range(1, 7):
-                t_s = t + h_try if s >= 5 else t + DP_NODES[s] * h_try
+                if s >= 5:
+                    t_s = t_end if last else t + h_try
+                else:
+                    t_s = t + DP_NODES[s] * h_try
                 if t_s > t_prev:
                     f_status, h_f, t_got = _advance_filament(
                         method.advance, fil_work, t_prev, t_s, h_f, f_rtol, f_atol, fparams,
@@ -837,8 +845,8 @@ def msd_slope(
 ) -> SlopeFit:
     """Log-log slope of the MSD of ``rho`` (P+1, n, 3) over integer q in ``[q_min, q_max]``.
 
-    Defaults: the upper three quarters-of-range ``q_min = max(1, P // 4)``,
-    ``q_max = P``. Every integer q in the range is one point. Slope 1 is
+    Defaults ``q_min = max(1, P // 4)``, ``q_max = P`` (the upper three
+    quarters of the range). Every integer q in the range is one point. Slope 1 is
     diffusion, 2 ballistic motion. ``n_boot > 0`` adds a bootstrap over
     tracers (``seed`` for its generator).
     """

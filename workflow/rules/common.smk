@@ -2,12 +2,18 @@
 # grid of (mubar, sigma) points, wildcard constraints and input functions.
 from snakemake.utils import validate
 
-from filsim.pipeline import grid_label, point_scene
+from filsim.pipeline import grid_label, log_grid, point_scene
 
 validate(config, schema="../schemas/config.schema.yaml")
 
 SIGMAS = [grid_label(s) for s in config["grid"]["sigma"]]
 MUBARS = [grid_label(m) for m in config["grid"]["mubar"]]
+THETA_POINT = (
+    grid_label(config["theta_map"]["sigma"]),
+    grid_label(config["theta_map"]["mubar"]),
+)
+BIFURCATION_SIGMA = grid_label(config["bifurcation"]["sigma"])
+BIFURCATION_MUBARS = [grid_label(m) for m in log_grid(**config["bifurcation"]["mubar"])]
 
 
 wildcard_constraints:
@@ -41,4 +47,9 @@ def get_final_output():
         ],
         ext=["png", "pdf"],
     )
-    return shapes + bench
+    figures = expand(
+        "results/figures/{name}.{ext}",
+        name=["fig2a_phase_diagram", "fig3c_theta_map", "fig4_bifurcation"],
+        ext=["png", "pdf"],
+    )
+    return shapes + bench + figures

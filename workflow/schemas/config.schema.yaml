@@ -43,7 +43,44 @@ properties:
         description: shear periods per grid-point run
         type: integer
         minimum: 1
-        default: 2
+        default: 600
+  phases:
+    description: phase classification of each run (filsim.phases.classify)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      transient: {type: integer, minimum: 0, default: 200}
+      tol: {type: number, exclusiveMinimum: 0, default: 1.0e-2}
+      max_period: {type: integer, minimum: 1, default: 64}
+      straight_tol: {type: number, exclusiveMinimum: 0, default: 1.0e-2}
+      lyapunov_periods: {type: integer, minimum: 0, default: 0}
+      lyapunov_eps: {type: number, exclusiveMinimum: 0, default: 1.0e-3}
+  theta_map:
+    description: the point of fig. 3C
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      sigma: {type: number, exclusiveMinimum: 0, default: 0.75}
+      mubar: {type: number, exclusiveMinimum: 0, default: 3.35e+5}
+  bifurcation:
+    description: the log-spaced mubar range of fig. 4
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      sigma: {type: number, exclusiveMinimum: 0, default: 0.75}
+      mubar:
+        type: object
+        additionalProperties: false
+        default: {start: 3.35e+4, stop: 3.35e+7, num: 40}
+        properties:
+          start: {type: number, exclusiveMinimum: 0}
+          stop: {type: number, exclusiveMinimum: 0}
+          num: {type: integer, minimum: 1}
+        required: [start, stop, num]
+      keep: {type: integer, minimum: 1, default: 100}
   figures:
     type: object
     default: {}

@@ -89,7 +89,8 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
         attempts += 1
         last = False
         h_try = h_next
-        if t + h_try >= t1:
+        # a remainder below round-off would be a step-size collapse: take it now
+        if t + h_try >= t1 - min_step(t1):
             h_try = t1 - t
             last = True
         if h_try < min_step(t):

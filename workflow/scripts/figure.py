@@ -1,0 +1,20 @@
+"""Snakemake adapter: one figure from one NetCDF input (params.figure names it)."""
+
+from filsim.io import read_dataset
+from filsim.pipeline import logged
+from filsim.plots import bifurcation_figure, phase_diagram_figure, save_figure, theta_map_figure
+
+
+def main(inputs, params, output, log):
+    with logged(log):
+        ds = read_dataset(inputs[0])
+        if params.figure == "theta_map":
+            fig = theta_map_figure(ds, transient=params.transient)
+        else:
+            fig = {"phase_diagram": phase_diagram_figure, "bifurcation": bifurcation_figure}[
+                params.figure
+            ](ds)
+        save_figure(fig, output.png, output.pdf)
+
+
+main(snakemake.input, snakemake.params, snakemake.output, snakemake.log[0])

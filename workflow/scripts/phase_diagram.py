@@ -1,0 +1,11 @@
+"""Snakemake adapter: collect the per-point phases."""
+
+from filsim.pipeline import aggregate_phases, logged
+
+
+def main(inputs, output, log):
+    with logged(log):
+        aggregate_phases(list(inputs), output[0])
+
+
+main(snakemake.input, snakemake.output, snakemake.log[0])

@@ -1,0 +1,11 @@
+"""Snakemake adapter: phase of one run."""
+
+from filsim.pipeline import classify_run_to_file, logged
+
+
+def main(inputs, params, output, log):
+    with logged(log):
+        classify_run_to_file(inputs[0], params.phases, output[0])
+
+
+main(snakemake.input, snakemake.params, snakemake.output, snakemake.log[0])

@@ -328,7 +328,8 @@ def test_adaptive_error_is_proportional_to_tolerance(method):
     """Error-per-step control with local extrapolation: the local error estimate is
     O(h^{p_hat + 1}) = tol, so h ~ tol^{1/(p_hat + 1)} and the global error of the order-p
     solution is ~ h^p ~ tol^{p/(p_hat + 1)} = tol^1 for all three methods (p_hat = p - 1).
-    A wrong controller exponent or a wrong error estimate breaks the proportionality.
+    An error estimate of the wrong order breaks the proportionality (the controller's
+    exponent only sets how fast the step settles, not where).
 
     Over one period (20 to 3000 steps) the fitted exponent is 0.95-0.98; the start-up of the
     controller (first-step guess, growth limit 5 per step) is what keeps it below 1.

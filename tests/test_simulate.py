@@ -375,12 +375,13 @@ def test_bad_initial_states_are_rejected_before_integrating(make_scene):
     bad[3, 1] = np.nan
     with pytest.raises(ValueError, match="non-finite"):
         simulate(scene, bad)
-    # regression: coincident neighbours raised a bare ZeroDivisionError from a kernel
+    # coincident neighbours have no bond direction (the kernels divide by the bond length;
+    # this once escaped as a bare ZeroDivisionError): named before integrating
     bad = good.copy()
     bad[5] = bad[4]
     with pytest.raises(ValueError, match="beads 4 and 5 coincide"):
         simulate(scene, bad)
-    # regression: forces that overflow made the first step NaN and the run spin to max_steps
+    # forces that overflow (once a NaN first step that spun to max_steps): named up front
     bad = good.copy()
     bad[-1, 0] = 1e160
     with pytest.raises(ValueError, match="not finite.*at bead 15"):

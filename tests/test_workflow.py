@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
@@ -103,3 +104,37 @@ def test_smoke_workflow_end_to_end(tmp_path):
     # a second run has nothing to do
     proc = _run(["-n", "--configfile", "config/smoke.yaml"], project)
     assert "Nothing to be done" in proc.stdout + proc.stderr
+
+    # changing one grid value schedules exactly the jobs that value reaches
+    smoke = yaml.safe_load((project / "config" / "smoke.yaml").read_text())
+    smoke["grid"]["mubar"] = [3.35e4, 1.0e6]
+    (project / "config" / "changed.yaml").write_text(yaml.safe_dump(smoke, sort_keys=True))
+    jobs = _job_counts(_run(["-n", "--configfile", "config/changed.yaml"], project))
+    assert jobs == {
+        "simulate": 1,
+        "phases": 1,
+        "shapes_figure": 1,
+        "phase_diagram": 1,
+        "phase_diagram_figure": 1,
+        "all": 1,
+    }
+
+    # changing a classification parameter reruns the classification, not the runs
+    smoke = yaml.safe_load((project / "config" / "smoke.yaml").read_text())
+    smoke["phases"]["tol"] = 0.05
+    (project / "config" / "changed.yaml").write_text(yaml.safe_dump(smoke, sort_keys=True))
+    jobs = _job_counts(_run(["-n", "--configfile", "config/changed.yaml"], project))
+    assert jobs == {"phases": 2, "phase_diagram": 1, "phase_diagram_figure": 1, "all": 1}
+
+
+def _job_counts(proc) -> dict[str, int]:
+    """Parse the 'Job stats' table of a dry run."""
+    lines = (proc.stdout + proc.stderr).splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("Job stats"))
+    counts = {}
+    for line in lines[start + 3 :]:
+        parts = line.split()
+        if len(parts) != 2 or parts[0] == "total":
+            break
+        counts[parts[0]] = int(parts[1])
+    return counts

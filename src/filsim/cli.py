@@ -57,6 +57,12 @@ def _add_simulate(sub) -> None:
     p.add_argument("--atol", type=float, help="absolute tolerance [length]")
     p.add_argument("--initial", metavar="FILE", help="initial shape: CSV i,x,y[,z] or a run .nc")
     p.add_argument("-o", "--output", required=True, metavar="OUT.nc", help="output NetCDF file")
+    p.add_argument(
+        "--checkpoint",
+        metavar="FILE",
+        help="write a checkpoint every --checkpoint-every periods and resume from it if present",
+    )
+    p.add_argument("--checkpoint-every", type=int, default=50, metavar="P", help="(default 50)")
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
 
@@ -94,7 +100,12 @@ def _cmd_simulate(args) -> int:
             file=sys.stderr,
         )
     try:
-        result = simulate(scene, progress=not (args.no_progress or args.quiet))
+        result = simulate(
+            scene,
+            progress=not (args.no_progress or args.quiet),
+            checkpoint=args.checkpoint,
+            checkpoint_every=args.checkpoint_every,
+        )
     except SimulationError as err:
         write_dataset(run_to_dataset(err.result), out)
         print(f"filsim: simulation failed: {err}; partial run written to {out}", file=sys.stderr)

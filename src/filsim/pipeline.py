@@ -21,6 +21,19 @@ def grid_label(value: float) -> str:
     return f"{float(value):.6g}"
 
 
+def canonical(value: Any) -> Any:
+    """``value`` with every mapping's keys sorted, recursively.
+
+    Snakemake reruns a job when its ``params`` compare unequal, and it
+    compares mappings in order; sorting makes a reordered config rerun nothing.
+    """
+    if isinstance(value, dict):
+        return {key: canonical(value[key]) for key in sorted(value)}
+    if isinstance(value, list | tuple):
+        return [canonical(v) for v in value]
+    return value
+
+
 def log_grid(start: float, stop: float, num: int) -> list[float]:
     """``num`` log-spaced values from ``start`` to ``stop``, rounded to 3 significant digits."""
     import numpy as np
@@ -38,7 +51,7 @@ def point_scene(base: dict[str, Any] | None, *, mubar: float, sigma: float, peri
     """
     overrides = {"filament.mubar": mubar, "flow.sigma": sigma, "record.periods": periods}
     scene = Scene.from_dict(base or {}).replace(overrides)
-    return scene.to_dict()
+    return canonical(scene.to_dict())
 
 
 @contextlib.contextmanager
@@ -64,8 +77,10 @@ def simulate_scene_to_file(scene_dict: dict[str, Any], output: str | Path) -> No
     from .simulate import SimulationError, simulate
 
     scene = Scene.from_dict(scene_dict)
+    # next to the output, so that a rerun of a killed job resumes from it
+    checkpoint = Path(output).with_suffix(".checkpoint.nc")
     try:
-        result = simulate(scene, progress=True)
+        result = simulate(scene, progress=True, checkpoint=checkpoint)
     except SimulationError as err:
         failed = Path(output).with_suffix(".failed.nc")
         write_dataset(run_to_dataset(err.result), failed)

@@ -9,8 +9,10 @@ asks for.
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -66,12 +68,22 @@ def simulate(
     scene: Scene,
     positions0: np.ndarray | None = None,
     progress: bool = False,
+    checkpoint: str | Path | None = None,
+    checkpoint_every: int = 50,
 ) -> RunResult:
     """Integrate ``scene`` for ``scene.record.periods`` periods from ``positions0``.
 
     ``positions0`` (N, dim) overrides the scene's initial shape. Raises
     :class:`SimulationError` (carrying the partial result) when the
     integrator fails.
+
+    With ``checkpoint``, the states so far, the counters and the step size
+    the controller would try next are written there (atomically) every
+    ``checkpoint_every`` periods, and a run that finds a checkpoint of the
+    same scene and initial state resumes from it. Because the kernels are
+    deterministic and the checkpoint holds the exact state and step size, a
+    resumed run gives bit for bit the result of an uninterrupted one. The
+    checkpoint is removed when the run completes.
     """
     fil = scene.filament
     derived = scene.derived()
@@ -100,9 +112,16 @@ def simulate(
     h = integ.first_step
     status = STATUS_OK
     n_done = 1
-    bar = _progress_bar(progress, periods, derived.period)
+    wall_before = 0.0
+    if checkpoint is not None:
+        resumed = _read_checkpoint(checkpoint, scene, positions0, times)
+        if resumed is not None:
+            n_done, h, counters, wall_before = resumed[1:]
+            kept[:n_done] = resumed[0]
+            y = kept[n_done - 1].ravel().copy()
+    bar = _progress_bar(progress, periods, derived.period, (n_done - 1) // stride)
     start = time.perf_counter()
-    for k in range(1, times.size):
+    for k in range(n_done, times.size):
         status, h, t_reached = method.advance(
             y, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams, iparams,
             integ.max_steps, counters,
@@ -111,13 +130,18 @@ def simulate(
             break
         kept[k] = y.reshape(fil.n_beads, fil.dim)
         n_done = k + 1
+        if checkpoint is not None and k % (stride * checkpoint_every) == 0 and k < times.size - 1:
+            elapsed = wall_before + time.perf_counter() - start
+            _write_checkpoint(checkpoint, scene, kept[:n_done], times, counters, h, elapsed)
         if bar is not None and k % stride == 0:
             elapsed = time.perf_counter() - start
             bar.update(1)
             bar.set_postfix(t=f"{times[k]:.4g}", steps_per_s=f"{counters[0] / elapsed:.3g}")
-    wall = time.perf_counter() - start
+    wall = wall_before + time.perf_counter() - start
     if bar is not None:
         bar.close()
+    if checkpoint is not None and status == STATUS_OK:
+        Path(checkpoint).unlink(missing_ok=True)
 
     n_strobe = (n_done - 1) // stride + 1
     strobe_idx = np.arange(n_strobe) * stride
@@ -178,12 +202,64 @@ def _check_initial_state(positions0: np.ndarray, fparams, iparams) -> None:
         )
 
 
-def _progress_bar(enabled: bool, periods: int, period: float):
+def _progress_bar(enabled: bool, periods: int, period: float, done: int = 0):
     if not enabled:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=periods, unit="period", desc=f"simulating (T = {period:.4g})", leave=True)
+    return tqdm(
+        total=periods,
+        initial=done,
+        unit="period",
+        desc=f"simulating (T = {period:.4g})",
+        leave=True,
+        mininterval=1.0,
+    )
+
+
+def _write_checkpoint(path, scene, kept, times, counters, h, wall) -> None:
+    import xarray as xr
+    import yaml
+
+    from .io import write_dataset
+
+    ds = xr.Dataset(
+        {"position": (("sample", "bead", "component"), kept)},
+        coords={"time": ("sample", times[: kept.shape[0]])},
+    )
+    ds.attrs.update(
+        scene_yaml=yaml.safe_dump(scene.to_dict(), sort_keys=False),
+        h_next=float(h),
+        wall_time_s=float(wall),
+        counters=np.asarray(counters, dtype=np.int64),
+    )
+    write_dataset(ds, path)
+
+
+def _read_checkpoint(path, scene, positions0, times):
+    """``(kept, n_done, h, counters, wall)`` from a matching checkpoint, else None."""
+    import yaml
+
+    from .io import read_dataset
+
+    path = Path(path)
+    if not path.is_file():
+        return None
+    ds = read_dataset(path)
+    same_scene = ds.attrs.get("scene_yaml") == yaml.safe_dump(scene.to_dict(), sort_keys=False)
+    kept = np.asarray(ds["position"].values)
+    n_done = kept.shape[0]
+    if (
+        not same_scene
+        or n_done > times.size
+        or not np.array_equal(kept[0], positions0)
+        or not np.array_equal(ds["time"].values, times[:n_done])
+    ):
+        print(f"ignoring checkpoint {path}: it belongs to another run", file=sys.stderr)
+        return None
+    counters = np.asarray(ds.attrs["counters"], dtype=np.int64).reshape(N_COUNTERS)
+    print(f"resuming from checkpoint {path} at t = {times[n_done - 1]:.6g}", file=sys.stderr)
+    return kept, n_done, float(ds.attrs["h_next"]), counters.copy(), float(ds.attrs["wall_time_s"])
 
 
 def observables(positions: np.ndarray, scene: Scene) -> dict[str, np.ndarray]:

@@ -17,8 +17,8 @@ rule bench:
         mem_mb=2000,
         runtime=120,
     params:
-        spec=lambda wc: config["bench"][wc.study],
-        scene=config["scene"],
+        spec=lambda wc: canonical(config["bench"][wc.study]),
+        scene=canonical(config["scene"]),
     script:
         "../scripts/bench.py"
 

@@ -2,7 +2,7 @@
 # grid of (mubar, sigma) points, wildcard constraints and input functions.
 from snakemake.utils import validate
 
-from filsim.pipeline import grid_label, log_grid, point_scene
+from filsim.pipeline import canonical, grid_label, log_grid, point_scene
 
 validate(config, schema="../schemas/config.schema.yaml")
 

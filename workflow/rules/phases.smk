@@ -17,7 +17,7 @@ rule phases:
         mem_mb=1000,
         runtime=120,
     params:
-        phases=config["phases"],
+        phases=canonical(config["phases"]),
     script:
         "../scripts/phases.py"
 

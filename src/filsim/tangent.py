@@ -1,0 +1,369 @@
+"""Tangent (variational) integration of the period map with the Rosenbrock methods.
+
+:func:`tangent_period_map` returns ``F^n(R)`` and ``DF^n(R) V`` for a block of
+tangent vectors ``V``: the derivative of the stroboscopic map
+(:func:`filsim.strobe.period_map`) along ``V``. It is what a Newton–Krylov
+cycle solver needs for its Jacobian-vector products
+(:mod:`filsim.cycles`), without the step-size trade-off of finite
+differences.
+
+What is differentiated
+----------------------
+The kernel runs the scene's Rosenbrock method exactly as
+:func:`filsim.integrate.rosenbrock.advance` does (same operations in the
+same order, step control on the state only), so the state it returns is the
+one ``period_map`` returns. Along every accepted step it differentiates the
+step formula with the step size held fixed: with ``W = I/(h gamma) -
+J(t, y)`` and stages ``W K_s = f(t + alpha_s h, Y_s) + h gamma_s f_t(t, y)
++ sum_j (c_sj/h) K_j``, ``Y_s = y + sum_j a_sj K_j``, the tangent ``v`` of
+``y`` gives
+
+    W dK_s = J(t + alpha_s h, Y_s) dY_s + h gamma_s f_t[v]
+             + sum_j (c_sj/h) dK_j + (dJ[v]) K_s,     dY_s = v + sum_j a_sj dK_j,
+
+and ``v_new = v + sum_s m_s dK_s``. ``J(t + alpha_s h, Y_s)`` is the analytic
+banded Jacobian at the stage state; ``f_t`` (the explicit time derivative of
+the flow) is linear in the positions, so ``f_t[v]`` is ``f_t`` evaluated on
+``v``; ``dJ[v]``, the derivative of the Jacobian along ``v`` (from ``W``
+depending on ``y``), is a central difference of the analytic Jacobian with
+the beads moved by ``1e-5`` bond lengths at most, which is accurate to about
+``1e-10`` relative. The result is the exact derivative of the discrete
+one-step map with frozen step sizes; it differs from the derivative of the
+exact flow by the integrator's error, like the map itself. The step sizes
+depend on the state too (through the error estimate), but only by amounts
+that change the result at the level of the local error, so they are not
+differentiated.
+
+Cost: per accepted step, ``s`` stage Jacobians (shared by all vectors) plus,
+per vector, two Jacobians and ``s`` banded solves and products, on top of
+the step itself: one tangent vector costs about three map evaluations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from .integrate._common import (
+    C_JAC,
+    C_LU,
+    C_REJECTED,
+    C_RHS,
+    C_SOLVE,
+    C_STEPS,
+    N_COUNTERS,
+    STATUS_MAX_STEPS,
+    STATUS_MESSAGES,
+    STATUS_NOT_FINITE,
+    STATUS_OK,
+    STATUS_SINGULAR,
+    STATUS_STEP_COLLAPSE,
+    all_finite,
+    error_norm,
+    min_step,
+    step_factor,
+)
+from .integrate.banded import PIVOT_THRESHOLD, band_lu, band_solve
+from .integrate.rosenbrock import TABLEAUS
+from .model.jacobian import jacobian_band
+from .model.rhs import I_DIM, P_REST, rhs, rhs_time_derivative
+from .scene import Scene
+from .simulate import _check_initial_state
+
+__all__ = ["TangentError", "tangent_period_map", "TANGENT_METHODS"]
+
+# Beads are moved by at most this many bond lengths for the central difference
+# of the Jacobian: truncation ~ (1e-5)^2, round-off ~ 1e-16 / 1e-5.
+HESSIAN_STEP = 1e-5
+
+TANGENT_METHODS = tuple(sorted(TABLEAUS))
+
+
+class TangentError(RuntimeError):
+    """The tangent integration failed (the same failures as :class:`SimulationError`)."""
+
+
+@njit(cache=True, error_model="numpy")
+def _band_matvec(jac, x, out, n, half):
+    """Write ``out = A x`` for the band matrix ``A`` stored in ``jac`` (filsim.model.jacobian)."""
+    for r in range(n):
+        lo = max(0, r - half)
+        hi = min(n - 1, r + half)
+        acc = 0.0
+        for col in range(lo, hi + 1):
+            acc += jac[r, half + col - r] * x[col]
+        out[r] = acc
+
+
+@njit(cache=True, error_model="numpy")
+def tangent_advance(
+    y,
+    tangents,
+    t0,
+    t1,
+    h,
+    rtol,
+    atol,
+    fparams,
+    iparams,
+    max_steps,
+    counters,
+    gamma,
+    a,
+    c,
+    m,
+    e,
+    alpha,
+    gamma_sum,
+    new_f,
+    error_exponent,
+):
+    """Integrate ``y`` (n,) and its tangents ``tangents`` (k, n) in place from ``t0`` to ``t1``.
+
+    The state follows :func:`filsim.integrate.rosenbrock.advance` operation
+    for operation (same arguments, same return value ``(status, h_next,
+    t_reached)``, same counters); each accepted step also applies the
+    derivative of the step formula (module docstring) to every row of
+    ``tangents``.
+    """
+    n = y.shape[0]
+    n_vec = tangents.shape[0]
+    dim = iparams[I_DIM]
+    half = 3 * dim - 1
+    n_stages = m.shape[0]
+    jac = np.empty((n, 2 * half + 1))
+    lu = np.zeros((n, 3 * half + 1))
+    pivots = np.empty(n, dtype=np.int64)
+    row_end = np.empty(n, dtype=np.int64)
+    stages = np.empty((n_stages, n))
+    f_stage = np.empty(n)
+    f_time = np.zeros(n)
+    y_stage = np.empty(n)
+    y_new = np.empty(n)
+    err = np.empty(n)
+    # tangent work arrays
+    y_stages = np.empty((n_stages, n))
+    stage_time = np.empty(n_stages)
+    jac_stages = np.empty((n_stages, n, 2 * half + 1))
+    jac_plus = np.empty((n, 2 * half + 1))
+    jac_minus = np.empty((n, 2 * half + 1))
+    d_stages = np.empty((n_stages, n))
+    d_state = np.empty(n)
+    d_time = np.empty(n)
+    j_dy = np.zeros(n)
+    acc_vec = np.empty(n)
+    hess_plus = np.empty(n)
+    hess_minus = np.empty(n)
+    y_pert = np.empty(n)
+    rest = fparams[P_REST]
+    t = t0
+    if h <= 0.0:
+        rhs(t, y, fparams, iparams, f_stage)
+        counters[C_RHS] += 1
+        scale = error_norm(f_stage, y, y, rtol, atol)
+        if not np.isfinite(scale):
+            return STATUS_NOT_FINITE, 0.0, t
+        h = 1e-3 / max(scale, 1e-300)
+    h_next = min(h, t1 - t0)
+    attempts = 0
+    need_jac = True
+    while t < t1:
+        if attempts >= max_steps:
+            return STATUS_MAX_STEPS, h_next, t
+        attempts += 1
+        last = False
+        h_try = h_next
+        if t + h_try >= t1:
+            h_try = t1 - t
+            last = True
+        if h_try < min_step(t):
+            return STATUS_STEP_COLLAPSE, h_try, t
+        if need_jac:
+            jacobian_band(t, y, fparams, iparams, jac)
+            rhs_time_derivative(t, y, fparams, iparams, f_time)
+            counters[C_JAC] += 1
+            need_jac = False
+        diag = 1.0 / (h_try * gamma)
+        for r in range(n):
+            for k in range(2 * half + 1):
+                lu[r, k] = -jac[r, k]
+            for k in range(2 * half + 1, 3 * half + 1):
+                lu[r, k] = 0.0
+            lu[r, half] += diag
+        info = band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD)
+        counters[C_LU] += 1
+        if info != 0:
+            counters[C_REJECTED] += 1
+            h_next = 0.5 * h_try
+            if h_next < min_step(t):
+                return STATUS_SINGULAR, h_next, t
+            continue
+        for s in range(n_stages):
+            if new_f[s]:
+                for k in range(n):
+                    acc = y[k]
+                    for j in range(s):
+                        acc += a[s, j] * stages[j, k]
+                    y_stage[k] = acc
+                rhs(t + alpha[s] * h_try, y_stage, fparams, iparams, f_stage)
+                counters[C_RHS] += 1
+                for k in range(n):
+                    y_stages[s, k] = y_stage[k]
+                stage_time[s] = t + alpha[s] * h_try
+            for k in range(n):
+                acc = f_stage[k] + h_try * gamma_sum[s] * f_time[k]
+                for j in range(s):
+                    acc += (c[s, j] / h_try) * stages[j, k]
+                stages[s, k] = acc
+            band_solve(lu, n, half, pivots, row_end, stages[s])
+            counters[C_SOLVE] += 1
+        for k in range(n):
+            inc = 0.0
+            est = 0.0
+            for s in range(n_stages):
+                inc += m[s] * stages[s, k]
+                est += e[s] * stages[s, k]
+            y_new[k] = y[k] + inc
+            err[k] = est
+        if not all_finite(y_new):
+            counters[C_REJECTED] += 1
+            h_next = 0.2 * h_try
+            if h_next < min_step(t):
+                return STATUS_NOT_FINITE, h_next, t
+            continue
+        en = error_norm(err, y, y_new, rtol, atol)
+        fac = step_factor(en, error_exponent)
+        if en <= 1.0:
+            # ---- tangent update with the accepted step (y still the old state)
+            for s in range(n_stages):
+                if new_f[s]:
+                    jacobian_band(stage_time[s], y_stages[s], fparams, iparams, jac_stages[s])
+            for q in range(n_vec):
+                vmax = 0.0
+                for k in range(n):
+                    vmax = max(vmax, abs(tangents[q, k]))
+                if vmax == 0.0:
+                    continue  # the tangent equations are linear: zero stays zero
+                eps = HESSIAN_STEP * rest / vmax
+                for k in range(n):
+                    y_pert[k] = y[k] + eps * tangents[q, k]
+                jacobian_band(t, y_pert, fparams, iparams, jac_plus)
+                for k in range(n):
+                    y_pert[k] = y[k] - eps * tangents[q, k]
+                jacobian_band(t, y_pert, fparams, iparams, jac_minus)
+                rhs_time_derivative(t, tangents[q], fparams, iparams, d_time)
+                for s in range(n_stages):
+                    if new_f[s]:
+                        for k in range(n):
+                            acc = tangents[q, k]
+                            for j in range(s):
+                                acc += a[s, j] * d_stages[j, k]
+                            d_state[k] = acc
+                        _band_matvec(jac_stages[s], d_state, j_dy, n, half)
+                    _band_matvec(jac_plus, stages[s], hess_plus, n, half)
+                    _band_matvec(jac_minus, stages[s], hess_minus, n, half)
+                    for k in range(n):
+                        acc = j_dy[k] + h_try * gamma_sum[s] * d_time[k]
+                        acc += (hess_plus[k] - hess_minus[k]) / (2.0 * eps)
+                        for j in range(s):
+                            acc += (c[s, j] / h_try) * d_stages[j, k]
+                        acc_vec[k] = acc
+                    band_solve(lu, n, half, pivots, row_end, acc_vec)
+                    for k in range(n):
+                        d_stages[s, k] = acc_vec[k]
+                for k in range(n):
+                    inc = 0.0
+                    for s in range(n_stages):
+                        inc += m[s] * d_stages[s, k]
+                    tangents[q, k] += inc
+            # ---- accept
+            counters[C_STEPS] += 1
+            t = t1 if last else t + h_try
+            y[:] = y_new
+            need_jac = True
+            h_next = max(h_next, h_try * fac) if last else h_try * fac
+        else:
+            counters[C_REJECTED] += 1
+            h_next = h_try * min(1.0, fac)
+    return STATUS_OK, h_next, t
+
+
+def tangent_period_map(
+    scene: Scene,
+    positions: NDArray[np.float64],
+    tangents: NDArray[np.float64],
+    n_periods: int = 1,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``F^n`` and its derivative along ``tangents``, by the tangent equations.
+
+    Parameters
+    ----------
+    scene
+        As for :func:`filsim.strobe.period_map`; its integrator must be a
+        Rosenbrock method (:data:`TANGENT_METHODS`).
+    positions
+        Bead positions ``(N, dim)`` at ``t = 0`` [length]; not modified.
+    tangents
+        Tangent vectors, one ``(N, dim)`` or a block ``(k, N, dim)`` [length];
+        not modified.
+    n_periods
+        Number of periods ``n >= 0``.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        Positions at ``t = nT``, shape ``(N, dim)``, equal to
+        ``period_map(scene, positions, n_periods)``; and ``DF^n(positions)
+        tangents`` with the shape of ``tangents``.
+
+    Raises :class:`TangentError` if the integration fails and ``ValueError``
+    for bad arguments.
+    """
+    method = scene.integrator.method
+    if method not in TABLEAUS:
+        raise ValueError(
+            f"`scene.integrator.method` = {method!r}: tangent integration needs a Rosenbrock "
+            f"method, one of {list(TANGENT_METHODS)}"
+        )
+    n = int(n_periods)
+    if n != n_periods or n < 0:
+        raise ValueError(f"`n_periods` must be an integer >= 0, got {n_periods!r}")
+    fil = scene.filament
+    shape_ = (fil.n_beads, fil.dim)
+    positions = np.asarray(positions, dtype=np.float64)
+    if positions.shape != shape_:
+        raise ValueError(f"`positions` has shape {positions.shape}, expected {shape_}")
+    tangents = np.asarray(tangents, dtype=np.float64)
+    single = tangents.ndim == 2
+    block = tangents[None] if single else tangents
+    if block.ndim != 3 or block.shape[1:] != shape_:
+        raise ValueError(
+            f"`tangents` has shape {tangents.shape}, expected {shape_} or (k, *{shape_})"
+        )
+    if not (np.all(np.isfinite(positions)) and np.all(np.isfinite(block))):
+        raise ValueError("`positions` and `tangents` must be finite")
+    y = np.ascontiguousarray(positions).ravel().copy()
+    vecs = np.ascontiguousarray(block.reshape(block.shape[0], -1)).copy()
+    if n > 0:
+        fparams, iparams = scene.packed()
+        _check_initial_state(positions, fparams, iparams)
+        tab = TABLEAUS[method]
+        arrays = (tab.gamma, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_sum, tab.new_f)
+        period = scene.derived().period
+        times = np.arange(n + 1) * (period / 1)  # the grid of filsim.simulate
+        integ = scene.integrator
+        h = integ.first_step
+        counters = np.zeros(N_COUNTERS, dtype=np.int64)
+        for k in range(1, n + 1):
+            status, h, t_reached = tangent_advance(
+                y, vecs, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams, iparams,
+                integ.max_steps, counters, *arrays, 1.0 / tab.error_order,
+            )  # fmt: skip
+            if status != STATUS_OK:
+                raise TangentError(
+                    f"{STATUS_MESSAGES[int(status)]} at t = {t_reached:.9g} in period {k} "
+                    f"with step size {h:.3g}"
+                )
+    out_v = vecs.reshape(block.shape)
+    return y.reshape(shape_), (out_v[0] if single else out_v)

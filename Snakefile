@@ -12,6 +12,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/bench.smk"
 include: "workflow/rules/phases.smk"
 include: "workflow/rules/theta.smk"
+include: "workflow/rules/tables.smk"
 
 
 rule all:

@@ -178,10 +178,11 @@ def _check_initial_state(positions0: np.ndarray, fparams, iparams) -> None:
     """Reject initial states on which the model is undefined, naming the bead.
 
     Two coincident neighbours have no bond direction (the force kernels divide
-    by the bond length and numba raises ZeroDivisionError), and coordinates so
-    large that the elastic forces overflow make the right-hand side NaN; on
-    such a state the integrators' first-step heuristic yields a NaN step that
-    no step-size test catches, and the run would spin to ``max_steps``.
+    by the bond length), and coordinates so large that the elastic forces
+    overflow make the right-hand side non-finite. Either way an integrator
+    could only fail in its first step, with a message about step sizes (and,
+    with a NaN first-step guess, after spinning to ``max_steps``); this names
+    the bead instead, before any integration.
     """
     zero = np.flatnonzero(np.all(np.diff(positions0, axis=0) == 0.0, axis=1))
     if zero.size:

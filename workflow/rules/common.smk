@@ -49,7 +49,13 @@ def get_final_output():
     )
     figures = expand(
         "results/figures/{name}.{ext}",
-        name=["fig2a_phase_diagram", "fig3c_theta_map", "fig4_bifurcation"],
+        name=[
+            "fig1_setup",
+            "fig2a_phase_diagram",
+            "fig3c_theta_map",
+            "fig4_bifurcation",
+        ],
         ext=["png", "pdf"],
     )
-    return shapes + bench + figures
+    tables = expand("results/tables/table1_parameters.{ext}", ext=["csv", "tex"])
+    return shapes + bench + figures + tables

@@ -2,7 +2,19 @@
 
 from filsim.io import read_dataset
 from filsim.pipeline import logged
-from filsim.plots import bifurcation_figure, phase_diagram_figure, save_figure, theta_map_figure
+from filsim.plots import (
+    bifurcation_figure,
+    phase_diagram_figure,
+    save_figure,
+    setup_sketch_figure,
+    theta_map_figure,
+)
+
+FIGURES = {
+    "phase_diagram": phase_diagram_figure,
+    "bifurcation": bifurcation_figure,
+    "setup": setup_sketch_figure,
+}
 
 
 def main(inputs, params, output, log):
@@ -11,9 +23,7 @@ def main(inputs, params, output, log):
         if params.figure == "theta_map":
             fig = theta_map_figure(ds, transient=params.transient)
         else:
-            fig = {"phase_diagram": phase_diagram_figure, "bifurcation": bifurcation_figure}[
-                params.figure
-            ](ds)
+            fig = FIGURES[params.figure](ds)
         save_figure(fig, output.png, output.pdf)
 
 

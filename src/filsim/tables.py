@@ -1,0 +1,81 @@
+"""Tables of the paper, generated from the configuration and the results.
+
+Table I (parameters) is computed from the base scene and the grid, so it
+always says what was run; table II (cycles) comes from the cycle search.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from .scene import Scene
+
+
+def _atomic_text(path: str | Path, text: str) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as stream:
+        stream.write(text)
+    os.replace(tmp, path)
+
+
+def _range(lo: float, hi: float, fmt: str = "{:.3g}") -> str:
+    return fmt.format(lo) if lo == hi else f"{fmt.format(lo)} - {fmt.format(hi)}"
+
+
+def parameter_rows(scene_dict: dict[str, Any], mubars, sigmas) -> list[tuple[str, str, str]]:
+    """Rows (symbol, value, meaning) of table I for a base scene and a grid."""
+    base = Scene.from_dict(scene_dict)
+    lo = base.replace({"filament.mubar": max(mubars)}).derived()
+    hi = base.replace({"filament.mubar": min(mubars)}).derived()
+    shear = base.flow.shear_rate
+    integ = base.integrator
+    return [
+        ("N", f"{base.filament.n_beads}", "number of beads"),
+        ("a", f"{lo.rest_length:.4g}", "rest bond length L/(N-1)"),
+        ("d", f"{base.filament.bead_diameter:g}", "bead diameter"),
+        ("L", f"{base.filament.length:g}", "filament length"),
+        ("B", _range(lo.bending_modulus, hi.bending_modulus), "bending modulus"),
+        ("S", f"{shear:g}", "shear-rate amplitude"),
+        ("eta", f"{base.fluid.viscosity:g}", "viscosity"),
+        ("omega", _range(min(sigmas) * shear, max(sigmas) * shear, "{:g}"), "angular frequency"),
+        (
+            "Delta",
+            f"adaptive ({integ.method}, rtol {integ.rtol:g}, atol {integ.atol:g})",
+            "time step",
+        ),
+        ("mubar", _range(min(mubars), max(mubars)), "8 pi eta S L^4 / B"),
+        ("sigma", _range(min(sigmas), max(sigmas), "{:g}"), "omega / S"),
+        ("K", f"{base.stretch_ratio:g}", "H a^2 / B"),
+    ]
+
+
+LATEX_SYMBOLS = {
+    "eta": r"$\eta$",
+    "omega": r"$\omega$",
+    "Delta": r"$\Delta$",
+    "mubar": r"$\bar\mu$",
+    "sigma": r"$\sigma$",
+}
+
+
+def write_table1(scene_dict, mubars, sigmas, csv_path, tex_path) -> None:
+    """Write table I as CSV and as a LaTeX tabular."""
+    rows = parameter_rows(scene_dict, mubars, sigmas)
+    buf = io.StringIO()
+    writer = csv.writer(buf)
+    writer.writerow(["symbol", "value", "meaning"])
+    writer.writerows(rows)
+    _atomic_text(csv_path, buf.getvalue())
+    lines = [r"\begin{tabular}{ccl}", r"\hline", r"symbol & value & meaning \\", r"\hline"]
+    for sym, value, meaning in rows:
+        symbol = LATEX_SYMBOLS.get(sym, f"${sym}$")
+        lines.append(f"{symbol} & {value.replace('_', ' ')} & {meaning} \\\\")
+    lines += [r"\hline", r"\end{tabular}", ""]
+    _atomic_text(tex_path, "\n".join(lines))

@@ -1,0 +1,12 @@
+"""Snakemake adapter: table I (parameters) from the config."""
+
+from filsim.pipeline import logged
+from filsim.tables import write_table1
+
+
+def main(params, output, log):
+    with logged(log):
+        write_table1(params.scene, params.mubar, params.sigma, output.csv, output.tex)
+
+
+main(snakemake.params, snakemake.output, snakemake.log[0])

@@ -87,3 +87,30 @@ bench:
     tol: 1.0e-6
     warm_periods: 3
     budget_s: 30
+
+# Mixing of passive tracers (paper III.C, fig. 5; `filsim tracers`; results/tracers/mixing.nc).
+# The scene is the base scene above with this mubar and sigma (the complex phase).
+tracers:
+  mubar: 6.7e+7           # elasto-viscous number (write 6.7e+7: YAML reads 6.7e7 as text)
+  sigma: 0.75             # omega / S
+  initial: null           # run file whose last state starts the spin-up (null: the scene's shape)
+  spin_up_periods: 50     # filament alone before seeding. The buckling transient is over after
+                          # ~25 periods; the chaotic state that follows is itself transient here
+                          # (it lasts ~100-300 periods, depending on tolerance and noise, then the
+                          # filament drifts and straightens), so a longer spin-up (200) would put
+                          # the tracer window past its end. See filsim.mixing.
+  periods: 128            # periods of tracer advection (P); stroboscopic samples at t = jT
+  n_rings: 16             # concentric rings of tracers about the filament midpoint
+  per_ring: 64            # tracers per ring (16 x 64 = 1024 tracers)
+  r_min: 0.01             # smallest ring radius [length]
+  r_max: 0.16             # largest ring radius [length]
+  offset: 0.02            # ring plane above the filament's plane, z = offset [length]
+  rtol: 1.0e-6            # tracer relative tolerance (Dormand-Prince 5(4); filament: scene's)
+  atol: 1.0e-8            # tracer absolute tolerance [length]
+  norm: max               # tracer error norm: max over tracers of each tracer's RMS, or rms
+  msd_q_min: null         # MSD slope fitted over q_min..q_max (null: P // 4 .. P)
+  msd_q_max: null
+  n_boot: 200             # bootstrap resamples of the tracers for the slope's standard error
+  tail_fraction: 0.1      # fraction of |dX_c| samples in the fitted CCDF tail
+  seed: 0                 # seed of the bootstrap
+  snapshot_period: 8      # fig. 5B shows the tracers at t = snapshot_period T

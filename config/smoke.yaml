@@ -57,3 +57,13 @@ bench:
     tol: 1.0e-5
     warm_periods: 1
     budget_s: 20
+
+tracers:
+  mubar: 6.7e+7
+  sigma: 0.75
+  spin_up_periods: 2
+  periods: 3
+  n_rings: 2
+  per_ring: 8
+  n_boot: 20
+  snapshot_period: 2

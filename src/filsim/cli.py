@@ -186,6 +186,80 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+TRACERS_HELP = """\
+Mixing study (paper III.C, fig. 5): spin the filament up, seed passive
+tracers on concentric rings about its midpoint, advect them in the flow the
+filament induces (Rotne-Prager-Yamakawa) plus the shear, and write a NetCDF
+file with the tracer and filament positions at every period end, the
+per-cycle displacements, the MSD <|rho|^2>(q) with its fitted log-log slope,
+the CCDF of each displacement component and its tail fits.
+
+The spec is a YAML mapping as under `tracers:` in config/config.yaml (a file
+whose only key is `tracers` works too): mubar, sigma, spin_up_periods,
+periods, n_rings, per_ring, r_min, r_max, offset, rtol, atol, ... Keys left
+out take the defaults of filsim.mixing.SPEC_DEFAULTS. --scene sets the base
+scene (filament, fluid, flow, integrator; the spec's mubar and sigma win).
+
+examples:
+  filsim tracers --spec tracers.yaml -o mixing.nc
+  filsim tracers --spec tracers.yaml --scene smoke_scene.yaml -o m.nc --figure-prefix figs/m_
+"""
+
+
+def _add_tracers(sub) -> None:
+    p = sub.add_parser(
+        "tracers",
+        help="mixing of passive tracers by the filament: MSD and displacement CCDFs",
+        description=TRACERS_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--spec", required=True, metavar="FILE", help="YAML spec of the study")
+    p.add_argument("--scene", metavar="FILE", help="base scene YAML (default: paper defaults)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.nc", help="NetCDF to write")
+    p.add_argument(
+        "--figure-prefix",
+        metavar="PREFIX",
+        help="also draw PREFIXtracers.png (fig. 5A,B), PREFIXmsd.png (5C), PREFIXcpdf.png",
+    )
+    p.add_argument("--threads", type=int, metavar="N", help="threads for the tracer velocity")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+
+
+def _cmd_tracers(args) -> int:
+    import yaml
+
+    from .io import write_dataset
+    from .mixing import MixingError, run_mixing
+    from .plots import cpdf_figure, msd_figure, save_figure, tracer_snapshot_figure
+
+    spec_path = Path(args.spec)
+    if not spec_path.is_file():
+        raise FileNotFoundError(f"--spec {args.spec}: file does not exist")
+    spec = yaml.safe_load(spec_path.read_text()) or {}
+    if not isinstance(spec, dict):
+        raise ValueError(f"--spec {args.spec}: must hold a mapping of keys")
+    if set(spec) == {"tracers"}:
+        spec = spec["tracers"] or {}
+    base = load_scene(args.scene) if args.scene else None
+    say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    try:
+        ds = run_mixing(base, spec, progress=say, threads=args.threads)
+    except MixingError as err:
+        write_dataset(err.dataset, args.output)
+        print(f"filsim: {err}; partial study written to {args.output}", file=sys.stderr)
+        return 1
+    write_dataset(ds, args.output)
+    if args.figure_prefix:
+        prefix = args.figure_prefix
+        snapshot = int(ds.attrs.get("tracers.snapshot_period", 8))
+        save_figure(tracer_snapshot_figure(ds, snapshot), f"{prefix}tracers.png")
+        save_figure(msd_figure(ds), f"{prefix}msd.png")
+        save_figure(cpdf_figure(ds), f"{prefix}cpdf.png")
+    if not args.quiet:
+        print(f"filsim: wrote {args.output}", file=sys.stderr)
+    return 0
+
+
 def _cmd_methods(args) -> int:
     from .integrate import METHODS
 
@@ -204,6 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_simulate(sub)
     _add_plot(sub)
     _add_bench(sub)
+    _add_tracers(sub)
     sub.add_parser("methods", help="list the integrators")
     return parser
 
@@ -212,6 +287,7 @@ COMMANDS = {
     "simulate": _cmd_simulate,
     "plot": _cmd_plot,
     "bench": _cmd_bench,
+    "tracers": _cmd_tracers,
     "methods": _cmd_methods,
 }
 

@@ -62,8 +62,8 @@ from .scene import Scene
 # Keys of a mixing spec (the `tracers:` section; defaults live in the workflow schema,
 # these are the ones the function falls back to when called from Python).
 SPEC_DEFAULTS: dict[str, Any] = {
-    "mubar": None,  # elasto-viscous number; None keeps the scene's
-    "sigma": None,  # omega / S; None keeps the scene's
+    "mubar": 6.7e7,  # elasto-viscous number (the paper's complex phase); None keeps the scene's
+    "sigma": 0.75,  # omega / S; None keeps the scene's
     "initial": None,  # run file whose last state starts the spin-up; None: the scene's shape
     "spin_up_periods": 50,
     "periods": 128,

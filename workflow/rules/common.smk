@@ -58,4 +58,9 @@ def get_final_output():
         ext=["png", "pdf"],
     )
     tables = expand("results/tables/table1_parameters.{ext}", ext=["csv", "tex"])
-    return shapes + bench + figures + tables
+    tracers = expand(
+        "results/figures/{name}.{ext}",
+        name=["fig5ab_tracers", "fig5c_msd", "fig5_cpdf"],
+        ext=["png", "pdf"],
+    )
+    return shapes + bench + figures + tables + tracers

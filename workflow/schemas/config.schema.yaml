@@ -138,4 +138,40 @@ properties:
           warm_periods: {type: integer, minimum: 0, default: 3}
           budget_s: {type: number, exclusiveMinimum: 0, default: 60}
         required: [mubar, methods, tol]
+  tracers:
+    description: the mixing study (filsim.mixing.run_mixing; paper III.C, fig. 5)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      mubar:
+        description: elasto-viscous number of the study (null keeps the base scene's)
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: 6.7e+7
+      sigma:
+        description: omega / S of the study (null keeps the base scene's)
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: 0.75
+      initial:
+        description: run file whose last state starts the spin-up (null; the scene's shape)
+        type: [string, "null"]
+        default: null
+      spin_up_periods: {type: integer, minimum: 0, default: 50}
+      periods: {type: integer, minimum: 1, default: 128}
+      n_rings: {type: integer, minimum: 1, default: 16}
+      per_ring: {type: integer, minimum: 1, default: 64}
+      r_min: {type: number, minimum: 0, default: 0.01}
+      r_max: {type: number, exclusiveMinimum: 0, default: 0.16}
+      offset: {type: number, default: 0.02}
+      rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-6}
+      atol: {type: number, exclusiveMinimum: 0, default: 1.0e-8}
+      norm: {enum: [max, rms], default: max}
+      msd_q_min: {type: [integer, "null"], minimum: 1, default: null}
+      msd_q_max: {type: [integer, "null"], minimum: 2, default: null}
+      n_boot: {type: integer, minimum: 0, default: 200}
+      tail_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
+      seed: {type: integer, minimum: 0, default: 0}
+      snapshot_period: {type: integer, minimum: 0, default: 8}
 required: [grid]

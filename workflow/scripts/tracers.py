@@ -1,0 +1,24 @@
+"""Snakemake adapter: the mixing study (params.spec, params.scene) into output[0]."""
+
+import sys
+from pathlib import Path
+
+from filsim.io import write_dataset
+from filsim.mixing import MixingError, run_mixing
+from filsim.pipeline import logged
+
+
+def main(params, output, log, threads):
+    with logged(log):
+        say = lambda msg: print(msg, flush=True)  # noqa: E731
+        try:
+            ds = run_mixing(params.scene, params.spec, progress=say, threads=threads)
+        except MixingError as err:
+            failed = Path(output[0]).with_suffix(".failed.nc")
+            write_dataset(err.dataset, failed)
+            print(f"{err}; partial study in {failed}", file=sys.stderr)
+            raise
+        write_dataset(ds, output[0])
+
+
+main(snakemake.params, snakemake.output, snakemake.log[0], snakemake.threads)

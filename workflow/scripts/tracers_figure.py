@@ -1,0 +1,17 @@
+"""Snakemake adapter: figs. 5A,B (tracers), 5C (MSD) and the displacement CCDFs."""
+
+from filsim.io import read_dataset
+from filsim.pipeline import logged
+from filsim.plots import cpdf_figure, msd_figure, save_figure, tracer_snapshot_figure
+
+
+def main(inputs, params, output, log):
+    with logged(log):
+        ds = read_dataset(inputs[0])
+        fig = tracer_snapshot_figure(ds, snapshot=params.snapshot)
+        save_figure(fig, output.tracers_png, output.tracers_pdf)
+        save_figure(msd_figure(ds), output.msd_png, output.msd_pdf)
+        save_figure(cpdf_figure(ds), output.cpdf_png, output.cpdf_pdf)
+
+
+main(snakemake.input, snakemake.params, snakemake.output, snakemake.log[0])

@@ -325,9 +325,14 @@ def test_step_limit_stops_with_a_clear_error(make_scene):
     assert 0 < result.extra_attrs["failure_time"] < result.strobe_times[0] + scene.derived().period
 
 
-@pytest.mark.parametrize("method", ["cash_karp", "rodas4"])
+@pytest.mark.parametrize("method", ["rodas4", "rodas3"])
 def test_absurd_tolerance_collapses_the_step_with_a_clear_error(make_scene, method):
-    scene = make_scene({"integrator.method": method, "integrator.atol": 1e-30})
+    # (cash_karp meets a relative 1e-14 on this small non-stiff scene with small steps,
+    # so it is no collapse case; its step limit is tested above)
+    # an error per step below round-off of the state: no step can satisfy it
+    scene = make_scene(
+        {"integrator.method": method, "integrator.atol": 1e-30, "integrator.rtol": 1e-14}
+    )
     with pytest.raises(SimulationError) as err:
         simulate(scene)
     _assert_names_time_step_and_bead(err.value)

@@ -116,6 +116,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "shapes_figure": 1,
         "phase_diagram": 1,
         "phase_diagram_figure": 1,
+        "table1": 1,
         "all": 1,
     }
 

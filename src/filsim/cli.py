@@ -221,7 +221,14 @@ def _add_tracers(sub) -> None:
         metavar="PREFIX",
         help="also draw PREFIXtracers.png (fig. 5A,B), PREFIXmsd.png (5C), PREFIXcpdf.png",
     )
-    p.add_argument("--threads", type=int, metavar="N", help="threads for the tracer velocity")
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        metavar="N",
+        help="threads for the tracer velocity (default 1, the serial kernel: the threaded "
+        "one only pays on an otherwise idle machine)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
 
 

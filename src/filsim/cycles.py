@@ -278,9 +278,9 @@ class _Hook:
 def _fd_matvec(residual, x, fx, noise):
     """Forward differences ``J v ~ (F(x + eps v) - F(x)) / eps``, ``eps |v| = sqrt(noise) |x|``.
 
-``|x|`` is floored at 1.
-    The step balances truncation (``eps |F''|``) against the noise of ``F``
-    (``noise |x| / eps``), both of order ``sqrt(noise)``.
+    ``|x|`` is floored at 1.
+        The step balances truncation (``eps |F''|``) against the noise of ``F``
+        (``noise |x| / eps``), both of order ``sqrt(noise)``.
     """
     x_norm = max(float(np.linalg.norm(x)), 1.0)
     counter = {"n": 0}
@@ -437,10 +437,16 @@ def newton_krylov_hookstep(
             dx = q[:, : y.size] @ y
             dx_norm = float(np.linalg.norm(dx))
             predicted = nf**2 - pred**2
-            if not predicted > 1e-15 * nf**2 or dx_norm <= 8 * EPS * max(x_norm, 1e-300):
+            if not predicted > 1e-15 * nf**2:
                 return fail(
                     f"no descent predicted in the Krylov subspace at |F| = {nf:.3g} "
                     f"(trust radius {delta:.3g}; singular Jacobian or a local minimum of |F|?)",
+                    fx,
+                )
+            if dx_norm <= 8 * EPS * max(x_norm, 1e-300):
+                return fail(
+                    f"trust region collapsed to {delta:.3g} without a decrease of |F| = {nf:.3g} "
+                    "(noise of the map or inaccurate Jacobian-vector products?)",
                     fx,
                 )
             x_try = x + dx
@@ -784,9 +790,7 @@ def _shooting_functions(fmap, segments, size):
     def residual(flat):
         pts = flat.reshape(m, size)
         images = [fmap.step(pts[k], segments[k]) for k in range(m)]
-        return np.concatenate(
-            [fmap.difference(images[k], pts[(k + 1) % m]) for k in range(m)]
-        )
+        return np.concatenate([fmap.difference(images[k], pts[(k + 1) % m]) for k in range(m)])
 
     if not fmap.has_jvp:
         return residual, None

@@ -47,8 +47,9 @@ throughput.
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -131,15 +132,19 @@ def mixing_spec(spec: Mapping[str, Any] | None) -> dict[str, Any]:
     out.update(spec)
     for key in ("spin_up_periods", "periods", "n_rings", "per_ring", "n_boot", "seed"):
         value = out[key]
-        if isinstance(value, bool) or not float(value) == int(value) or int(value) < 0:
+        try:
+            ok = not isinstance(value, bool) and float(value) == int(value) and int(value) >= 0
+        except (TypeError, ValueError, OverflowError):
+            ok = False
+        if not ok:
             raise ValueError(f"tracers.{key} = {value!r}: must be a non-negative integer")
         out[key] = int(value)
     for key in ("n_rings", "per_ring"):
         if out[key] < 1:
             raise ValueError(f"tracers.{key} = {out[key]!r}: must be >= 1")
-    for key in ("rtol", "atol"):
-        if not float(out[key]) > 0:
-            raise ValueError(f"tracers.{key} = {out[key]!r}: must be > 0")
+    for key in ("rtol", "atol", "r_max"):
+        if isinstance(out[key], bool) or not isinstance(out[key], int | float) or not out[key] > 0:
+            raise ValueError(f"tracers.{key} = {out[key]!r}: must be a number > 0")
     if out["norm"] not in ("max", "rms"):
         raise ValueError(f"tracers.norm = {out['norm']!r}: must be 'max' or 'rms'")
     if not 0 < float(out["tail_fraction"]) < 1:
@@ -205,8 +210,44 @@ def spin_up(
     return run.strobe_positions, {"wall_time_s": run.wall_time_s, "counters": run.counters}
 
 
+@contextlib.contextmanager
+def _timed_velocity() -> Iterator[dict[str, float]]:
+    """Measure the wall time spent in the tracer velocity field during :func:`tr.advect`.
+
+    :func:`filsim.tracers.advect` builds its velocity field from
+    ``filsim.tracers._Field``; for the block, that class is replaced by a
+    subclass that adds the time of every call to ``clock["s"]`` (two clock
+    reads per call, about 0.1 us against the ~1 ms of a paper-size call).
+    Without such a class (``clock["s"]`` stays NaN) no share is reported.
+    """
+    base = getattr(tr, "_Field", None)
+    clock = {"s": float("nan")}
+    if not isinstance(base, type):
+        yield clock
+        return
+    clock["s"] = 0.0
+
+    class _Timed(base):
+        def __call__(self, *args):
+            start = time.perf_counter()
+            try:
+                return super().__call__(*args)
+            finally:
+                clock["s"] += time.perf_counter() - start
+
+    tr._Field = _Timed
+    try:
+        yield clock
+    finally:
+        tr._Field = base
+
+
 def _time_velocity(scene: Scene, filament: np.ndarray, points: np.ndarray, parallel) -> float:
-    """Median wall time [s] of one tracer velocity evaluation (forces and all pairs)."""
+    """Median wall time [s] of one tracer velocity evaluation (forces and all pairs).
+
+    Measured on one state, repeated, so with warm caches: a lower bound of
+    the cost inside the advection (compare ``velocity_time_s / n_velocity``).
+    """
     tr.velocity_field(scene, filament, points, 0.0, parallel=parallel)  # compiled, warm
     times = []
     for _ in range(7):
@@ -392,9 +433,24 @@ def mixing_dataset(
             out[f"tail.{c}.{label}"] = fit.parameter if fit else np.nan
             out[f"tail.{c}.{label}_stderr"] = fit.stderr if fit else np.nan
     out["close_encounters_total"] = int(np.sum(close_encounters))
+    # is the filament still in its complex state? mean |Theta_{n+1} - Theta_n| (wrapped)
+    out["filament.theta_step_mean"] = _theta_step(obs["theta"])
+    out["spin_up.theta_step_mean_last25"] = _theta_step(spin_obs["theta"][-26:])
     out.update(attrs)
     ds.attrs.update({k: _attr(v) for k, v in out.items()})
     return ds
+
+
+def _theta_step(theta: np.ndarray) -> float:
+    """Mean |Theta_{n+1} - Theta_n| over period ends, differences wrapped to (-pi, pi].
+
+    About 0.1-0.3 rad while the filament is in the complex (chaotic) state
+    at sigma = 0.75, mubar = 6.7e7, below 0.01 once it has left it.
+    """
+    if theta.size < 2:
+        return float("nan")
+    step = np.angle(np.exp(1j * np.diff(theta)))
+    return float(np.mean(np.abs(step)))
 
 
 def _attr(value):
@@ -471,13 +527,16 @@ def _run(scene: Scene, spec: dict[str, Any], say, parallel) -> xr.Dataset:
     walls: list[float] = []
     status, message = STATUS_OK, "ok"
     failure: dict[str, Any] = {}
+    velocity_s = 0.0
     start_all = time.perf_counter()
     for j in range(n_periods):
         try:
-            res = tr.advect(
-                scene, fil, points, j * period, (j + 1) * period,
-                float(spec["rtol"]), float(spec["atol"]), norm=spec["norm"], parallel=parallel,
-            )  # fmt: skip
+            with _timed_velocity() as clock:
+                res = tr.advect(
+                    scene, fil, points, j * period, (j + 1) * period,
+                    float(spec["rtol"]), float(spec["atol"]), norm=spec["norm"],
+                    parallel=parallel,
+                )  # fmt: skip
         except tr.AdvectionError as err:
             res = err.result
             status, message = int(res.status), str(err)
@@ -485,6 +544,7 @@ def _run(scene: Scene, spec: dict[str, Any], say, parallel) -> xr.Dataset:
             failure["failure_period"] = j
         for key, value in res.counters.items():
             counters[key] = counters.get(key, 0) + int(value)
+        velocity_s += clock["s"]
         close += res.close_encounters
         if status != STATUS_OK:
             say(f"mixing: period {j + 1}/{n_periods} failed: {message}")
@@ -496,7 +556,8 @@ def _run(scene: Scene, spec: dict[str, Any], say, parallel) -> xr.Dataset:
         strobe_fil.append(fil.copy())
         rate = res.counters["n_pairs"] / max(res.wall_time_s, 1e-12)
         say(
-            f"period {j + 1}/{n_periods}: {res.wall_time_s:.3g} s, "
+            f"period {j + 1}/{n_periods}: {res.wall_time_s:.3g} s "
+            f"(velocity {clock['s'] / max(res.wall_time_s, 1e-12):.0%}), "
             f"{res.counters['n_steps']} steps ({res.counters['n_rejected']} rejected), "
             f"{rate:.3g} pairs/s, close encounters {int(res.close_encounters.sum())}"
         )
@@ -504,8 +565,8 @@ def _run(scene: Scene, spec: dict[str, Any], say, parallel) -> xr.Dataset:
 
     t_eval = _time_velocity(scene, fil, points, parallel) if n_periods else float("nan")
     n_velocity = counters.get("n_velocity", 0)
-    velocity_s = n_velocity * t_eval
     adv_wall = float(np.sum(walls)) if walls else float("nan")
+    share = velocity_s / adv_wall if walls else float("nan")
     attrs: dict[str, Any] = {
         "status": status,
         "status_message": message,
@@ -518,12 +579,16 @@ def _run(scene: Scene, spec: dict[str, Any], say, parallel) -> xr.Dataset:
         "wall_time_spin_up_s": spin_info["wall_time_s"],
         "wall_time_tracers_s": wall_tracers,
         "wall_time_per_period_s": adv_wall / max(len(walls), 1),
-        "velocity_eval_time_s": t_eval,
-        "velocity_time_share": velocity_s / adv_wall if walls else np.nan,
-        "filament_time_share": 1.0 - velocity_s / adv_wall if walls else np.nan,
+        "velocity_time_s": velocity_s,
+        "velocity_time_share": share,
+        "filament_time_share": 1.0 - share,
+        "velocity_eval_time_s": velocity_s / max(n_velocity, 1),
+        "velocity_eval_time_warm_s": t_eval,
         "pairs_per_velocity_eval": n_pairs_call,
         "pairs_per_s": counters.get("n_pairs", 0) / adv_wall if walls else np.nan,
-        "kernel_pairs_per_s": n_pairs_call / t_eval if n_periods else np.nan,
+        "velocity_pairs_per_s": counters.get("n_pairs", 0) / velocity_s if velocity_s else np.nan,
+        "velocity_pairs_per_s_warm": n_pairs_call / t_eval if n_periods else np.nan,
+        "parallel_kernel": "auto" if parallel is None else int(parallel),
     }
     for key, value in counters.items():
         attrs[f"counter.{key}"] = value

@@ -275,6 +275,7 @@ def tracer_snapshot_figure(ds: xr.Dataset, snapshot: int = 8):
     last = ds.sizes["strobe"] - 1
     picks = [0, min(int(snapshot), last)]
     radius = ds["initial_radius"].values
+    size = float(np.clip(4000.0 / max(radius.size, 1), 3.0, 30.0))
     fig, axes = plt.subplots(2, 2, figsize=(10, 8.5), squeeze=False)
     scatter = None
     for row, k in enumerate(picks):
@@ -283,7 +284,7 @@ def tracer_snapshot_figure(ds: xr.Dataset, snapshot: int = 8):
         t_label = f"t = {int(ds['strobe'][k])} T"
         for col, (c, name) in enumerate(((1, "y"), (2, "z"))):
             ax = axes[row][col]
-            scatter = ax.scatter(pos[:, 0], pos[:, c], c=radius, s=4, cmap="viridis", lw=0)
+            scatter = ax.scatter(pos[:, 0], pos[:, c], c=radius, s=size, cmap="viridis", lw=0)
             if c == 1:
                 ax.plot(fil[:, 0], fil[:, 1], "k-", lw=1.2, label="filament")
             else:
@@ -359,6 +360,7 @@ def cpdf_figure(ds: xr.Dataset):
             ax.plot(xs, frac * np.exp(-rate * (xs - u)), "--", color="tab:green", label=label)
         if str(comp) == "z":
             ax.set_yscale("log")
+            ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3))
             ax.set_title("out of plane: |dZ|", fontsize=10)
         else:
             ax.set_xscale("log")

@@ -12,7 +12,10 @@ What is differentiated
 The kernel runs the scene's Rosenbrock method exactly as
 :func:`filsim.integrate.rosenbrock.advance` does (same operations in the
 same order, step control on the state only), so the state it returns is the
-one ``period_map`` returns. Along every accepted step it differentiates the
+one ``period_map`` returns, bitwise. The state part is a copy of that
+kernel's loop: a change there must be made here too
+(``tests/test_cycles.py::test_tangent_map_is_period_map_and_its_derivative``
+fails otherwise). Along every accepted step it differentiates the
 step formula with the step size held fixed: with ``W = I/(h gamma) -
 J(t, y)`` and stages ``W K_s = f(t + alpha_s h, Y_s) + h gamma_s f_t(t, y)
 + sum_j (c_sj/h) K_j``, ``Y_s = y + sum_j a_sj K_j``, the tangent ``v`` of
@@ -161,10 +164,10 @@ def tangent_advance(
     if h <= 0.0:
         rhs(t, y, fparams, iparams, f_stage)
         counters[C_RHS] += 1
-        scale = error_norm(f_stage, y, y, rtol, atol)
-        if not np.isfinite(scale):
+        if not all_finite(f_stage):
             return STATUS_NOT_FINITE, 0.0, t
-        h = 1e-3 / max(scale, 1e-300)
+        scale = error_norm(f_stage, y, y, rtol, atol)
+        h = max(1e-3 / max(scale, 1e-300), 100.0 * min_step(t))
     h_next = min(h, t1 - t0)
     attempts = 0
     need_jac = True
@@ -174,7 +177,7 @@ def tangent_advance(
         attempts += 1
         last = False
         h_try = h_next
-        if t + h_try >= t1:
+        if t + h_try >= t1 - min_step(t1):
             h_try = t1 - t
             last = True
         if h_try < min_step(t):

@@ -14,7 +14,9 @@ rule tracers:
         "results/benchmarks/tracers/mixing.tsv"
     conda:
         "../envs/filsim.yaml"
-    threads: 2
+    # one thread: the serial velocity kernel; the threaded one (numba prange) is slower
+    # whenever the other cores are busy, as they are while the grid runs
+    threads: 1
     resources:
         mem_mb=2000,
         runtime=60,

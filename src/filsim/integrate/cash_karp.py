@@ -76,10 +76,12 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
     if h <= 0.0:
         rhs(t, y, fparams, iparams, k[0])
         counters[C_RHS] += 1
-        scale = error_norm(k[0], y, y, rtol, atol)
-        if not np.isfinite(scale):
+        if not all_finite(k[0]):
             return STATUS_NOT_FINITE, 0.0, t
-        h = 0.01 / max(scale, 1e-300)
+        scale = error_norm(k[0], y, y, rtol, atol)
+        # a guess from the RHS norm, kept well above round-off (an infinite
+        # scale, from a tiny atol, gives the smallest meaningful step)
+        h = max(0.01 / max(scale, 1e-300), 100.0 * min_step(t))
     h = min(h, t1 - t0)
     h_next = h
     attempts = 0

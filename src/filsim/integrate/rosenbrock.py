@@ -187,10 +187,12 @@ def advance(
     if h <= 0.0:
         rhs(t, y, fparams, iparams, f_stage)
         counters[C_RHS] += 1
-        scale = error_norm(f_stage, y, y, rtol, atol)
-        if not np.isfinite(scale):
+        if not all_finite(f_stage):
             return STATUS_NOT_FINITE, 0.0, t
-        h = 1e-3 / max(scale, 1e-300)
+        scale = error_norm(f_stage, y, y, rtol, atol)
+        # a guess from the RHS norm, kept well above round-off (an infinite
+        # scale, from a tiny atol, gives the smallest meaningful step)
+        h = max(1e-3 / max(scale, 1e-300), 100.0 * min_step(t))
     h_next = min(h, t1 - t0)
     attempts = 0
     need_jac = True

@@ -1,0 +1,506 @@
+"""Tests of filsim.cycles (and filsim.tangent): the Newton–Krylov-hookstep cycle solver.
+
+Following STYLE.md item 10, the solver is tested on maps whose orbits are known in
+closed form (logistic period 3 from the roots of f^3(x) - x, Hénon fixed points and
+2-cycle from their formulas), on a map without a fixed point (a recorded failure, not
+garbage), and on the filament's straight fixed point against an independent dense
+finite-difference Jacobian.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numpy.polynomial import Polynomial
+
+from filsim import shape
+from filsim.cycles import (
+    CycleResult,
+    IteratedMap,
+    MapError,
+    ShapeMap,
+    cycles_dataset,
+    deduplicate,
+    fd_jvp,
+    find_cycles,
+    floquet_multipliers,
+    leading_period,
+    minimal_period,
+    newton_krylov_hookstep,
+    periodic_orbit,
+    recurrence_seeds,
+    same_orbit,
+    segment_lengths,
+    sharkovskii_key,
+    sharkovskii_sorted,
+)
+from filsim.io import read_dataset, scene_attrs, write_dataset
+from filsim.scene import Scene
+from filsim.strobe import period_map
+from filsim.tangent import tangent_period_map
+
+R_LOGISTIC = 3.83
+HENON_A, HENON_B = 1.4, 0.3
+
+
+# --------------------------------------------------------------------------
+# maps with known orbits
+# --------------------------------------------------------------------------
+
+
+def logistic_map(with_derivative: bool = True) -> IteratedMap:
+    r = R_LOGISTIC
+    return IteratedMap(
+        lambda x: r * x * (1.0 - x),
+        (lambda x, v: r * (1.0 - 2.0 * x) * v) if with_derivative else None,
+    )
+
+
+def henon_map() -> IteratedMap:
+    a, b = HENON_A, HENON_B
+    return IteratedMap(
+        lambda x: np.array([1.0 - a * x[0] ** 2 + x[1], b * x[0]]),
+        lambda x, v: np.array([-2.0 * a * x[0] * v[0] + v[1], b * v[0]]),
+    )
+
+
+def logistic_period3_roots() -> np.ndarray:
+    """Real roots of f^3(x) - x that are not fixed points: the points of both 3-cycles."""
+    f = Polynomial([0.0, R_LOGISTIC, -R_LOGISTIC])
+    roots = (f(f(f)) - Polynomial([0.0, 1.0])).roots()
+    real = np.sort(roots[np.abs(roots.imag) < 1e-9].real)
+    fixed = np.array([0.0, 1.0 - 1.0 / R_LOGISTIC])
+    keep = np.array([np.min(np.abs(x - fixed)) > 1e-6 for x in real])
+    return real[keep]
+
+
+def test_logistic_period3_matches_polynomial_roots():
+    """From a poor guess the hookstep solver finds a 3-cycle; its points are 3 of the
+    6 real non-fixed roots of f^3(x) - x, closed under f, multiplier = prod f'(x_k)."""
+    roots = logistic_period3_roots()
+    assert roots.size == 6  # two 3-cycles at r = 3.83 (one stable, one unstable)
+    res = periodic_orbit(logistic_map(), np.array([0.5]), 3, tol=1e-14)
+    assert res.success, res.message
+    assert res.period == 3 and res.solved_period == 3
+    residual = abs(logistic_map().step(res.z_star, 3)[0] - res.z_star[0])
+    assert residual < 1e-12
+    pts = res.orbit.ravel()
+    for x in pts:
+        assert np.min(np.abs(roots - x)) < 1e-10
+    assert np.allclose(np.sort(R_LOGISTIC * pts * (1 - pts)), np.sort(pts), atol=1e-12)
+    multiplier = np.prod(R_LOGISTIC * (1 - 2 * pts))
+    assert res.floquet.shape == (1,)
+    assert res.floquet[0] == pytest.approx(multiplier, rel=1e-9)
+
+
+def test_logistic_both_three_cycles_found_from_the_roots_neighbourhood():
+    """Starting next to each root converges to the cycle through it: both cycles found."""
+    roots = logistic_period3_roots()
+    found = [periodic_orbit(logistic_map(), np.array([x + 1e-3]), 3, tol=1e-14) for x in roots]
+    assert all(r.success for r in found)
+    unique = deduplicate(found)
+    assert len(unique) == 2
+    stable = [u for u in unique if abs(u.floquet[0]) < 1]
+    assert len(stable) == 1  # the attracting 3-cycle of the window near r = 3.83
+
+
+def test_period6_solve_reduces_to_minimal_period3():
+    """A period-6 solve started on the 3-cycle is the 3-cycle traversed twice."""
+    x = np.array([0.5])
+    for _ in range(500):  # fall onto the attracting 3-cycle
+        x = logistic_map().step(x)
+    res = periodic_orbit(logistic_map(), x + 1e-4, 6, tol=1e-13)
+    assert res.success, res.message
+    assert res.solved_period == 6 and res.period == 3
+    assert res.orbit.shape == (3, 1)
+    assert "minimal period 3" in res.message
+
+
+def test_henon_fixed_points_match_formula():
+    """Both fixed points: x = (-(1-b) +- sqrt((1-b)^2 + 4a)) / 2a, y = b x."""
+    a, b = HENON_A, HENON_B
+    disc = math.sqrt((1 - b) ** 2 + 4 * a)
+    for sign in (1.0, -1.0):
+        x = (-(1 - b) + sign * disc) / (2 * a)
+        exact = np.array([x, b * x])
+        res = periodic_orbit(henon_map(), exact + np.array([0.05, -0.03]), 1, tol=1e-14)
+        assert res.success, res.message
+        assert np.allclose(res.z_star, exact, rtol=0, atol=1e-13)
+        # multipliers: eigenvalues of the analytic Jacobian at the fixed point
+        jac = np.array([[-2 * a * x, 1.0], [b, 0.0]])
+        expected = np.sort_complex(np.linalg.eigvals(jac))
+        assert np.allclose(np.sort_complex(res.floquet), expected, atol=1e-12)
+
+
+def test_henon_two_cycle_matches_formula():
+    """The 2-cycle: x0 + x1 = (1-b)/a and x0^2 + x1^2 = (2 - (1-b)(x0+x1))/a."""
+    a, b = HENON_A, HENON_B
+    s = (1 - b) / a
+    sq = (2 - s * (1 - b)) / a
+    q = (s * s - sq) / 2
+    x0, x1 = np.roots([1.0, -s, q]).real
+    exact = np.array([[x0, b * x1], [x1, b * x0]])
+    res = periodic_orbit(henon_map(), exact[0] + np.array([0.03, 0.02]), 2, tol=1e-14)
+    assert res.success, res.message
+    assert res.period == 2
+    assert same_orbit(res.orbit, exact, tol=1e-12)
+    # multiple shooting from both (perturbed) points gives the same orbit
+    ms = periodic_orbit(henon_map(), exact + 0.02, 2, tol=1e-14)
+    assert ms.success and ms.shooting_points.shape == (2, 2)
+    assert same_orbit(ms.orbit, exact, tol=1e-12)
+    # multipliers of DP^2 = J(x1) J(x0)
+    jacs = [np.array([[-2 * a * p[0], 1.0], [b, 0.0]]) for p in exact]
+    expected = np.sort_complex(np.linalg.eigvals(jacs[1] @ jacs[0]))
+    assert np.allclose(np.sort_complex(res.floquet), expected, atol=1e-10)
+
+
+def test_finite_difference_jvp_and_multiple_shooting_logistic():
+    """No derivative given: forward differences of the residual, 3 shooting points."""
+    res = periodic_orbit(logistic_map(False), np.array([0.5]), 3, n_shoot=3, tol=1e-13)
+    assert res.success, res.message
+    assert res.shooting_points.shape == (3, 1)
+    exact = periodic_orbit(logistic_map(), np.array([0.5]), 3, tol=1e-14)
+    assert same_orbit(res.orbit, exact.orbit, tol=1e-12)
+
+
+def test_hookstep_rescues_overshooting_newton():
+    """F = arctan: plain Newton diverges from |x0| > 1.39, the trust region does not."""
+    res = newton_krylov_hookstep(
+        np.arctan, np.array([3.0]), jvp=lambda x, v: v / (1 + x**2), atol=1e-14
+    )
+    assert res.success, res.message
+    assert abs(res.x[0]) < 1e-14
+    assert res.residual_norm < 1e-14
+    # plain Newton from the same point runs away
+    x = 3.0
+    for _ in range(3):
+        x = x - math.atan(x) * (1 + x * x)
+    assert abs(x) > 100
+
+
+def test_map_without_fixed_point_records_failure():
+    """x -> x + 1 + 0.1 sin x has |f(x) - x| >= 0.9: the failure is recorded, with
+    the last (finite) residual, never reported as converged."""
+    nofix = IteratedMap(lambda x: x + 1.0 + 0.1 * np.sin(x))
+    res = periodic_orbit(nofix, np.array([0.3]), 1, tol=1e-9, max_iter=30)
+    assert not res.success
+    assert res.message
+    assert np.isfinite(res.residual_norm)
+    absolute = abs(nofix.step(res.z_star)[0] - res.z_star[0])
+    assert absolute >= 0.9 - 1e-12
+    assert res.residual_norm == pytest.approx(absolute / abs(res.z_star[0]), rel=1e-6)
+    assert res.orbit.shape[0] == 0 and res.floquet.size == 0
+    ds = cycles_dataset([res])
+    assert int(ds["success"][0]) == 0
+    assert np.all(np.isnan(ds["state"].values))
+
+
+def test_undefined_map_at_guess_is_a_failure():
+    def bad(x):
+        raise MapError("integration failed")
+
+    res = periodic_orbit(IteratedMap(bad), np.array([0.1]), 1)
+    assert not res.success and "undefined" in res.message
+
+
+# --------------------------------------------------------------------------
+# post-processing on synthetic orbits
+# --------------------------------------------------------------------------
+
+
+def test_minimal_period_on_synthetic_orbits(rng):
+    base = rng.normal(size=(3, 4))
+    assert minimal_period(np.vstack([base, base])) == 3
+    assert minimal_period(np.vstack([base, base + 1e-9])) == 3
+    assert minimal_period(np.vstack([base, base + 1e-3])) == 6
+    assert minimal_period(np.tile(base[:1], (4, 1))) == 1
+    assert minimal_period(base) == 3
+    # with angles: 2 pi apart is the same point
+    wrap = IteratedMap(np.sin)  # any map; we only need a difference that wraps
+
+    def wrapped(a, b):
+        return (np.asarray(a) - np.asarray(b) + np.pi) % (2 * np.pi) - np.pi
+
+    assert wrap is not None
+    assert minimal_period(np.vstack([base, base + 2 * np.pi]), difference=wrapped) == 3
+
+
+def test_same_orbit_and_deduplicate(rng):
+    orbit = rng.normal(size=(4, 3))
+    shifted = np.roll(orbit, 2, axis=0)
+    assert same_orbit(orbit, shifted)
+    assert same_orbit(orbit, shifted + 1e-10)
+    assert not same_orbit(orbit, shifted + 1e-3)
+    assert not same_orbit(orbit, orbit[:2])
+    shift = np.array([0.0, 0.0, np.pi])
+    assert not same_orbit(orbit, shifted + shift)
+    assert same_orbit(orbit, shifted + shift, shifts=(-shift,))
+
+    def result(points, success=True):
+        return CycleResult(
+            z_star=points[0],
+            period=points.shape[0],
+            residual_norm=1e-12,
+            n_iter=1,
+            floquet=np.empty(0, complex),
+            success=success,
+            message="",
+            orbit=points,
+        )
+
+    other = rng.normal(size=(4, 3))
+    results = [
+        result(orbit),
+        result(shifted),
+        result(other),
+        result(orbit[:2]),
+        result(other, success=False),
+    ]
+    unique = deduplicate(results)
+    assert len(unique) == 3
+    assert unique[0] is results[0] and unique[1] is results[2] and unique[2] is results[3]
+
+
+def test_sharkovskii_ordering():
+    assert sharkovskii_sorted([1, 2, 4, 3, 5, 6, 10, 12, 8, 7]) == [3, 5, 7, 6, 10, 12, 8, 4, 2, 1]
+    # table II, sigma = 0.75, mubar = 9.57e4
+    assert sharkovskii_sorted([1, 4, 20, 22, 23, 27]) == [23, 27, 22, 20, 4, 1]
+    assert leading_period([1, 2, 4, 32]) == 32
+    assert leading_period([1, 16]) == 16
+    assert leading_period([1, 2, 45]) == 45
+    assert leading_period([]) == 0
+    assert sharkovskii_key(3) < sharkovskii_key(99) < sharkovskii_key(6) < sharkovskii_key(1024)
+    assert sharkovskii_key(1024) < sharkovskii_key(2) < sharkovskii_key(1)
+    with pytest.raises(ValueError, match="period"):
+        sharkovskii_key(0)
+
+
+def test_recurrence_seeds_and_segments():
+    pattern = np.array([[0.0], [1.0], [3.0]])
+    n = np.arange(30)
+    states = pattern[n % 3] + 0.1 * np.cos(0.5 * n)[:, None]
+    seeds = recurrence_seeds(states, p_max=4, threshold=0.2)
+    periods = {s.period for s in seeds}
+    assert 3 in periods and 1 not in periods and 2 not in periods
+    for s in seeds:
+        d = abs(states[s.index + s.period, 0] - states[s.index, 0])
+        assert d == pytest.approx(s.distance) and d < 0.2
+    assert segment_lengths(7, 3) == [3, 2, 2]
+    with pytest.raises(ValueError, match="n_shoot"):
+        segment_lengths(2, 3)
+
+
+def test_find_cycles_on_logistic_trajectory():
+    """Seeds from an orbit on the attracting 3-cycle: periods 3 and 6 converge; all
+    are one orbit of minimal period 3."""
+    x = np.array([0.5])
+    traj = []
+    for _ in range(60):
+        x = logistic_map().step(x)
+        traj.append(x.copy())
+    traj = np.array(traj)
+    results, unique = find_cycles(logistic_map(), traj[40:], p_max=6, threshold=1e-3, tol=1e-13)
+    assert {r.solved_period for r in results} == {3, 6}
+    assert all(r.success for r in results)
+    assert len(unique) == 1 and unique[0].period == 3
+
+
+def test_cycles_dataset_round_trip(tmp_path):
+    res = periodic_orbit(henon_map(), np.array([0.9, -0.1]), 2, tol=1e-14)
+    fixed = periodic_orbit(henon_map(), np.array([0.6, 0.2]), 1, tol=1e-14)
+    fake = CycleResult(
+        z_star=np.arange(6.0),
+        period=2,
+        residual_norm=1e-10,
+        n_iter=3,
+        floquet=np.array([0.5 + 0.25j, 0.5 - 0.25j]),
+        success=True,
+        message="ok",
+        seed_index=7,
+        orbit=np.arange(12.0).reshape(2, 6),
+    )
+    ds = cycles_dataset([res, fixed], {"flow.sigma": 1.0})
+    assert ds.sizes["cycle"] == 2 and ds.sizes["point"] == 2
+    assert np.isnan(ds["state"].values[1, 1]).all()
+    assert ds.attrs["cycles.leading_period"] == 2
+    assert "git_revision" in ds.attrs and ds.attrs["flow.sigma"] == 1.0
+    shape_ds = cycles_dataset([fake], rest_length=0.5)  # N = 4 beads
+    assert np.allclose(shape_ds["curvature"].values[0, 1], [6.0 / 0.5, 7.0 / 0.5])
+    assert np.allclose(shape_ds["bond_length"].values[0, 1], np.array([8.0, 9.0, 10.0]) * 0.5)
+    assert shape_ds["orientation"].values[0, 1] == 11.0
+    assert shape_ds["floquet_imag"].values[0, 1] == -0.25
+    path = write_dataset(shape_ds, tmp_path / "cycles.nc")
+    back = read_dataset(path)
+    assert np.allclose(back["curvature"].values, shape_ds["curvature"].values)
+    assert int(back["seed_index"][0]) == 7
+
+
+# --------------------------------------------------------------------------
+# the filament
+# --------------------------------------------------------------------------
+
+# 16 beads in the straight phase (slowest bending multiplier about 0.16); integrator
+# tolerances well below the 1e-9 target.
+STRAIGHT = {
+    "filament": {"n_beads": 16, "bead_diameter": 0.005, "mubar": 6.0e4},
+    "flow": {"kind": "periodic_shear", "shear_rate": 2.0, "sigma": 1.0},
+    "integrator": {"method": "rodas4", "rtol": 1e-10, "atol": 1e-10},
+}
+
+
+@pytest.fixture(scope="module")
+def straight_map() -> ShapeMap:
+    return ShapeMap(Scene.from_dict(STRAIGHT))
+
+
+def straight_z(fmap: ShapeMap, psi: float = np.pi / 2) -> np.ndarray:
+    n = fmap.n_beads
+    return np.concatenate([np.zeros(n - 2), np.ones(n - 1), [psi]])
+
+
+def bent_z(fmap: ShapeMap, rng) -> np.ndarray:
+    z = straight_z(fmap, 1.2)
+    n = fmap.n_beads
+    z[: n - 2] += 0.2 * rng.normal(size=n - 2)
+    z[n - 2 : -1] += 1e-3 * rng.normal(size=n - 1)
+    return z
+
+
+def test_shape_coordinates_and_their_tangents(straight_map, rng):
+    """z -> R -> z round trip, and the analytic tangents of both directions vs FD."""
+    z = bent_z(straight_map, rng)
+    pos = straight_map.to_positions(z)
+    assert np.allclose(pos[0], 0.0)
+    assert np.allclose(straight_map.from_positions(pos), z, atol=1e-14)
+    dz = rng.normal(size=(2, z.size))
+    eps = 1e-6
+    fd = (straight_map.to_positions(z + eps * dz) - straight_map.to_positions(z - eps * dz)) / (
+        2 * eps
+    )
+    assert np.allclose(straight_map._positions_tangent(z, dz), fd, atol=1e-8)
+    dpos = rng.normal(size=(2,) + pos.shape) * 1e-2
+    fd = (
+        straight_map.from_positions(pos + eps * dpos)
+        - straight_map.from_positions(pos - eps * dpos)
+    ) / (2 * eps)
+    assert np.allclose(straight_map._coords_tangent(pos, dpos), fd, atol=1e-7)
+
+
+def test_tangent_map_is_period_map_and_its_derivative(straight_map, rng):
+    """Same state as period_map bitwise; tangent = central differences of period_map."""
+    scene = straight_map.scene
+    pos = straight_map.to_positions(bent_z(straight_map, rng))
+    vec = rng.normal(size=pos.shape) * 1e-2
+    out, dout = tangent_period_map(scene, pos, vec, 2)
+    assert np.array_equal(out, period_map(scene, pos, 2))
+    eps = 1e-3
+    fd = (period_map(scene, pos + eps * vec, 2) - period_map(scene, pos - eps * vec, 2)) / (2 * eps)
+    assert np.abs(fd - dout).max() <= 1e-6 * np.abs(dout).max()
+    with pytest.raises(ValueError, match="Rosenbrock"):
+        tangent_period_map(scene.replace({"integrator.method": "cash_karp"}), pos, vec)
+
+
+def test_shape_map_jvp_tangent_vs_finite_differences(straight_map, rng):
+    z = bent_z(straight_map, rng)
+    v = rng.normal(size=z.size)
+    tangent = straight_map.jvp(z, v)
+    fd_fmap = ShapeMap(straight_map.scene, jvp_method="fd")
+    forward = fd_fmap.jvp(z, v)  # eps |v| = sqrt(rtol) |z|
+    assert np.linalg.norm(forward - tangent) <= 1e-4 * np.linalg.norm(tangent)
+    eps = 1e-4
+    central = straight_map.difference(
+        straight_map.step(z + eps * v), straight_map.step(z - eps * v)
+    ) / (2 * eps)
+    assert np.linalg.norm(central - tangent) <= 1e-7 * np.linalg.norm(tangent)
+    # a block of vectors gives the rows one at a time would
+    block = straight_map.jvp(z, np.stack([v, 2 * v]))
+    assert np.allclose(block[1], 2 * tangent, rtol=1e-10, atol=1e-12)
+    assert np.allclose(block[0], tangent, rtol=1e-10, atol=1e-12)
+    assert np.allclose(fd_jvp(straight_map, z, v), forward, rtol=1e-12, atol=1e-14)
+
+
+def test_shape_map_is_pure_and_rotation_by_pi_is_a_symmetry(straight_map, rng):
+    z = bent_z(straight_map, rng)
+    first = straight_map.step(z)
+    straight_map.step(z + 0.01)  # another evaluation in between changes nothing
+    assert np.array_equal(straight_map.step(z), first)
+    (shift,) = straight_map.symmetry_shifts
+    rotated = straight_map.step(z + shift)
+    assert np.abs(straight_map.difference(rotated, first + shift)).max() < 1e-9
+
+
+def test_straight_filament_is_a_stable_fixed_point(straight_map, rng):
+    """From a bent, strained guess Newton converges to a straight fixed point. The
+    straight fixed points form a family over the orientation (multiplier 1); the
+    others lie inside the unit circle and match the eigenvalues of an independent
+    dense finite-difference Jacobian of the period map."""
+    z0 = straight_z(straight_map)
+    n = straight_map.n_beads
+    z0[: n - 2] += 0.02 * rng.normal(size=n - 2)
+    z0[n - 2 : -1] += 1e-3 * rng.normal(size=n - 1)
+    res = periodic_orbit(straight_map, z0, 1, tol=1e-9, floquet=6)
+    assert res.success, res.message
+    assert res.residual_norm <= 1e-9 and res.period == 1
+    z = res.z_star
+    step = straight_map.step(z)
+    assert np.linalg.norm(straight_map.difference(step, z)) <= 1e-9 * np.linalg.norm(z)
+    assert np.abs(straight_map.curvature(z)).max() * 1.28 < 1e-8  # straight
+    mult = res.floquet
+    assert mult.size == 6
+    assert abs(mult[0] - 1.0) < 1e-6  # the orientation family
+    assert np.all(np.abs(mult[1:]) < 1.0)
+    assert abs(mult[1]) > 0.05  # the slowest bending mode, not round-off
+    # independent estimate: dense Jacobian of the map by forward differences
+    dense = ShapeMap(straight_map.scene, jvp_method="fd").jacobian(z)
+    ev = np.linalg.eigvals(dense)
+    ev = ev[np.argsort(-np.abs(ev))]
+    assert np.allclose(mult[:2], ev[:2], atol=1e-4)
+    # the neutral eigenvector is the rotation of the straight filament
+    floq = floquet_multipliers(straight_map, z[None], [1], n_eig=2, dense_max=100)
+    assert np.allclose(floq, mult[:2], atol=1e-8)
+    rotate = np.zeros(z.size)
+    rotate[-1] = 1.0
+    eps = 1e-3
+    tilted = straight_map.step(z + eps * rotate)
+    # rotated straight filaments are fixed points too (lengths adjust at O(eps))
+    assert np.abs(straight_map.difference(tilted, z + eps * rotate)).max() < 1e-4
+
+
+# --------------------------------------------------------------------------
+# slow: a buckled period-2 orbit at N = 32
+# --------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_buckled_period2_orbit_n32():
+    """N = 32, mubar = 1e6, sigma = 1: the slowly attracting buckled 2-cycle of a
+    40-period run converges to |F|/|X| < 1e-9, single and double shooting."""
+    from filsim.simulate import simulate
+
+    scene = Scene.from_dict(
+        {
+            "filament": {"n_beads": 32, "bead_diameter": 0.005, "mubar": 1.0e6},
+            "flow": {"kind": "periodic_shear", "shear_rate": 2.0, "sigma": 1.0},
+            "initial": {"perturbation": {"mode": 1, "amplitude": 1e-3}},
+            "integrator": {"method": "rodas4", "rtol": 1e-10, "atol": 1e-10},
+            "record": {"periods": 40, "samples_per_period": 0, "observables": []},
+        }
+    )
+    fmap = ShapeMap(scene)
+    states = fmap.states(simulate(scene).strobe_positions)
+    res = periodic_orbit(fmap, states[-3], 2, floquet=4)
+    assert res.success, res.message
+    assert res.period == 2 and res.residual_norm <= 1e-9
+    assert np.abs(fmap.curvature(res.orbit)).max() * 1.28 > 10  # buckled
+    assert abs(res.floquet[0]) < 1.0  # attracting (slowly: about 0.98)
+    double = periodic_orbit(fmap, states[-3:-1], 2, floquet=0)
+    assert double.success, double.message
+    assert same_orbit(res.orbit, double.orbit, tol=1e-6, difference=fmap.difference)
+    attrs = scene_attrs(scene)
+    ds = cycles_dataset([res, double], attrs)
+    assert ds["curvature"].shape == (2, 2, 30)
+    assert np.allclose(
+        ds["curvature"].values[0, 0], shape.curvature(fmap.to_positions(res.orbit[0]), 1.28 / 31)
+    )

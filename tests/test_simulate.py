@@ -325,10 +325,11 @@ def test_step_limit_stops_with_a_clear_error(make_scene):
     assert 0 < result.extra_attrs["failure_time"] < result.strobe_times[0] + scene.derived().period
 
 
-@pytest.mark.parametrize("method", ["rodas4", "rodas3"])
+@pytest.mark.parametrize("method", ["rodas4"])
 def test_absurd_tolerance_collapses_the_step_with_a_clear_error(make_scene, method):
-    # (cash_karp meets a relative 1e-14 on this small non-stiff scene with small steps,
-    # so it is no collapse case; its step limit is tested above)
+    # rodas4's six stages accumulate more rounding per step than a relative 1e-14 allows,
+    # so its controller drives the step to round-off (cash_karp and rodas3 can still meet
+    # it on this small non-stiff scene; the step limit and NaN cases cover them)
     # an error per step below round-off of the state: no step can satisfy it
     scene = make_scene(
         {"integrator.method": method, "integrator.atol": 1e-30, "integrator.rtol": 1e-14}

@@ -60,6 +60,16 @@ def test_bad_scene_value_is_named(tmp_path):
     assert "filament.n_beads" in proc.stdout + proc.stderr
 
 
+def test_slurm_profile_resolves(tmp_path):
+    project = _copy_project(tmp_path)
+    proc = _run(
+        ["-n", "--profile", "workflow/profiles/slurm", "--configfile", "config/smoke.yaml"],
+        project,
+    )
+    jobs = _job_counts(proc)
+    assert jobs["simulate"] == 3 and jobs["all"] == 1
+
+
 def test_lint_is_clean():
     proc = _run(["--lint", "--configfile", "config/smoke.yaml"], ROOT, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -101,6 +111,10 @@ def test_smoke_workflow_end_to_end(tmp_path):
         assert (project / "results" / "figures" / "bench" / f"{study}.pdf").is_file()
         with xr.open_dataset(project / "results" / "bench" / f"{study}.nc") as ds:
             assert "filsim_version" in ds.attrs
+    # the report renders every figure with its caption
+    _run(["--report", "results/report.html", "--configfile", "config/smoke.yaml"], project)
+    assert (project / "results" / "report.html").stat().st_size > 10_000
+
     # a second run has nothing to do
     proc = _run(["-n", "--configfile", "config/smoke.yaml"], project)
     assert "Nothing to be done" in proc.stdout + proc.stderr

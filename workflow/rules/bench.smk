@@ -27,7 +27,11 @@ rule bench_figure:
     input:
         "results/bench/{study}.nc",
     output:
-        png="results/figures/bench/{study}.png",
+        png=report(
+            "results/figures/bench/{study}.png",
+            caption="../report/bench.rst",
+            category="what accuracy costs",
+        ),
         pdf="results/figures/bench/{study}.pdf",
     log:
         "results/logs/bench_figure/{study}.log",

@@ -45,7 +45,11 @@ rule phase_diagram_figure:
     input:
         "results/phases.nc",
     output:
-        png="results/figures/fig2a_phase_diagram.png",
+        png=report(
+            "results/figures/fig2a_phase_diagram.png",
+            caption="../report/fig2a.rst",
+            category="paper figures",
+        ),
         pdf="results/figures/fig2a_phase_diagram.pdf",
     log:
         "results/logs/phase_diagram_figure.log",

@@ -53,7 +53,7 @@ theta_map:                # fig. 3C: period three in Theta
 
 bifurcation:              # fig. 4: Theta after the transient over a log-spaced mubar range
   sigma: 0.75
-  mubar: {start: 3.35e+4, stop: 3.35e+7, num: 40}
+  mubar: {start: 3.35e+4, stop: 3.35e+7, num: 24}
   keep: 100               # period ends plotted per mubar
 
 figures:

@@ -228,30 +228,41 @@ def advance(
             if h_next < min_step(t):
                 return STATUS_SINGULAR, h_next, t
             continue
+        # stage combinations as whole-vector updates (contiguous, vectorised
+        # inner loops); zero coefficients are skipped
         for s in range(n_stages):
             if new_f[s]:
-                for k in range(n):
-                    acc = y[k]
-                    for j in range(s):
-                        acc += a[s, j] * stages[j, k]
-                    y_stage[k] = acc
+                y_stage[:] = y
+                for j in range(s):
+                    coef = a[s, j]
+                    if coef != 0.0:
+                        y_stage += coef * stages[j]
                 rhs(t + alpha[s] * h_try, y_stage, fparams, iparams, f_stage)
                 counters[C_RHS] += 1
+            row = stages[s]
+            coef_t = h_try * gamma_sum[s]
             for k in range(n):
-                acc = f_stage[k] + h_try * gamma_sum[s] * f_time[k]
-                for j in range(s):
-                    acc += (c[s, j] / h_try) * stages[j, k]
-                stages[s, k] = acc
-            band_solve(lu, n, half, pivots, row_end, stages[s])
+                row[k] = f_stage[k] + coef_t * f_time[k]
+            for j in range(s):
+                coef = c[s, j] / h_try
+                if coef != 0.0:
+                    prev = stages[j]
+                    for k in range(n):
+                        row[k] += coef * prev[k]
+            band_solve(lu, n, half, pivots, row_end, row)
             counters[C_SOLVE] += 1
-        for k in range(n):
-            inc = 0.0
-            est = 0.0
-            for s in range(n_stages):
-                inc += m[s] * stages[s, k]
-                est += e[s] * stages[s, k]
-            y_new[k] = y[k] + inc
-            err[k] = est
+        y_new[:] = y
+        err[:] = 0.0
+        for s in range(n_stages):
+            row = stages[s]
+            if m[s] != 0.0:
+                coef = m[s]
+                for k in range(n):
+                    y_new[k] += coef * row[k]
+            if e[s] != 0.0:
+                coef = e[s]
+                for k in range(n):
+                    err[k] += coef * row[k]
         if not all_finite(y_new):
             counters[C_REJECTED] += 1
             h_next = 0.2 * h_try

@@ -123,6 +123,11 @@ def test_msd_is_recomputed_from_positions(tiny):
     np.testing.assert_allclose(tiny["msd"].values, np.mean(np.sum(rho**2, axis=2), axis=1))
     np.testing.assert_allclose(tiny["displacement"].values, np.diff(x, axis=0))
     np.testing.assert_allclose(tiny["msd_component"].sum("xyz").values, tiny["msd"].values)
+    mean = rho.mean(axis=1)
+    np.testing.assert_allclose(tiny["mean_displacement"].values, mean)
+    np.testing.assert_allclose(
+        tiny["msd_centred"].values, tiny["msd"].values - np.sum(mean**2, axis=1), atol=1e-18
+    )
     # the CCDF of z is the sorted |dZ| with P(>= x) falling from 1 to 1/n
     dz = np.sort(np.abs(tiny["displacement"].sel(xyz="z").values.ravel()))
     np.testing.assert_array_equal(tiny["ccdf_abs_displacement"].sel(xyz="z").values, dz)

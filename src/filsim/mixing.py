@@ -26,9 +26,11 @@ straight filament at sigma = 0.75, mubar = 6.7e7 (N = 256, K = 16, rodas4 at
 1e-6), the buckling transient is over after about 25 periods: the end-to-end
 distance has fallen from L to about 0.45 L and the bending energy and
 maximum curvature at period ends fluctuate about steady means over windows
-of 25 periods from there on. That chaotic state is itself long-lived but not
-permanent at these tolerances (after a few hundred periods the period-end
-shape starts to drift slowly and straighten), so the spin-up should be long
+of 25 periods from there on. That chaotic state is itself a transient: it
+ends after about 250 periods at tolerance 1e-6, 100 at 1e-8 and 300 with a
+1e-4 noise on the initial shape, after which Theta at period ends changes by
+less than 0.01 rad per period and the filament slowly straightens (over
+1500 periods). So the spin-up should be long
 enough to forget the start and short enough that the tracer window lies in
 the chaotic state; the paper config uses 50 periods (see
 ``config/config.yaml``). The dataset keeps Theta and the bending energy at
@@ -38,11 +40,18 @@ off the file.
 
 Cost. Nearly all the time goes into the tracer velocity, ``n_tracers x N``
 pair interactions per evaluation, six evaluations per tracer step (paper
-size: 1024 x 256 = 2.6e5 pairs). :func:`run_mixing` measures the time of one
-evaluation after the run and reports the estimated share of the advection
-time spent in the tracer velocity (the rest is the filament, advanced
-through the tracer stage times, and the step bookkeeping) and the pair
-throughput.
+size: 1024 x 256 = 2.6e5 pairs). :func:`run_mixing` times every velocity
+evaluation inside the advection (``velocity_time_s``) and reports its share
+of the advection time (``velocity_time_share``; ``filament_time_share`` is
+the rest: the filament, advanced through the tracer stage times, and the
+step bookkeeping), the pair throughput overall (``pairs_per_s``) and in the
+velocity alone (``velocity_pairs_per_s``), and, for comparison, the rate of
+repeated evaluations of one state (``velocity_pairs_per_s_warm``). Measured
+on a shared 2-core machine: 1.7-2.2 s per period with the serial kernel,
+about 88 % of it in the velocity at 1.7e8-2.2e8 pairs/s; the threaded
+kernel reaches 4.7e8 pairs/s on repeated calls but fell to 3.5e7 pairs/s
+inside the advection while the other core was busy, hence ``threads=1``
+in the workflow.
 """
 
 from __future__ import annotations
@@ -100,6 +109,8 @@ VARIABLES = {
     "displacement": ("net displacement over cycle j, X((j+1)T) - X(jT)", "length"),
     "msd": ("mean square displacement <|rho(q)|^2> over tracers", "length^2"),
     "msd_component": ("mean square displacement per component <rho_c(q)^2>", "length^2"),
+    "msd_centred": ("MSD about the mean displacement <|rho - <rho>|^2>(q)", "length^2"),
+    "mean_displacement": ("mean net displacement over tracers <rho(q)>", "length"),
     "ccdf_abs_displacement": ("sorted |dX_c| over all cycles and tracers", "length"),
     "ccdf_probability": ("P(|dX_c| >= x) at the sorted values", "1"),
     "tail_exponential_rate": ("MLE rate of an exponential tail of |dX_c|", "1/length"),
@@ -276,8 +287,9 @@ def mixing_statistics(
     """Displacements, MSD with its slope, CCDFs and tail fits from positions (P+1, n, 3).
 
     Returns a dict of arrays: ``displacement`` (P, n, 3), ``rho`` (P+1, n, 3),
-    ``msd`` (P+1,), ``msd_component`` (P+1, 3), ``ccdf_abs_displacement``
-    (3, P n), ``ccdf_probability`` (P n,); ``slope`` (a
+    ``msd`` (P+1,), ``msd_component`` (P+1, 3), ``msd_centred`` (P+1,) about
+    the mean displacement ``mean_displacement`` (P+1, 3), ``ccdf_abs_displacement``
+    (3, P n), ``ccdf_probability`` (P n,); ``slope`` and ``slope_centred`` (a
     :class:`filsim.tracers.SlopeFit` or None when P is too short), and
     ``tails``: per component, per kind, a :class:`filsim.tracers.TailFit` or
     None when there are too few samples.
@@ -287,6 +299,9 @@ def mixing_statistics(
     rho = tr.net_displacements(dx)
     msd = tr.mean_square_displacement(rho)
     msd_c = np.mean(rho * rho, axis=1)
+    # about the tracers' mean displacement: what is left without a common drift
+    rho_c = rho - rho.mean(axis=1, keepdims=True)
+    msd_centred = tr.mean_square_displacement(rho_c)
     n_samples = dx.shape[0] * dx.shape[1]
     ccdf_x = np.empty((3, n_samples))
     prob = np.empty(n_samples)
@@ -294,6 +309,7 @@ def mixing_statistics(
         ccdf_x[c], p = tr.component_ccdf(dx, c)
         prob[:] = p
     slope = _fit_or_nan(tr.msd_slope, rho, q_min, q_max, n_boot=n_boot, seed=seed)
+    slope_centred = _fit_or_nan(tr.msd_slope, rho_c, q_min, q_max)
     tails: dict[str, dict[str, tr.TailFit | None]] = {}
     for c, name in enumerate(COMPONENTS):
         values = dx[..., c]
@@ -306,6 +322,9 @@ def mixing_statistics(
         "rho": rho,
         "msd": msd,
         "msd_component": msd_c,
+        "msd_centred": msd_centred,
+        "mean_displacement": rho.mean(axis=1),
+        "slope_centred": slope_centred,
         "ccdf_abs_displacement": ccdf_x,
         "ccdf_probability": prob,
         "slope": slope,
@@ -394,6 +413,8 @@ def mixing_dataset(
         "displacement": (("cycle", "tracer", "xyz"), stats["displacement"]),
         "msd": (("q",), stats["msd"]),
         "msd_component": (("q", "xyz"), stats["msd_component"]),
+        "msd_centred": (("q",), stats["msd_centred"]),
+        "mean_displacement": (("q", "xyz"), stats["mean_displacement"]),
         "ccdf_abs_displacement": (("xyz", "rank"), stats["ccdf_abs_displacement"]),
         "ccdf_probability": (("rank",), stats["ccdf_probability"]),
         "close_encounters": (("tracer",), np.asarray(close_encounters, dtype=np.int64)),
@@ -425,6 +446,9 @@ def mixing_dataset(
             "msd.intercept": slope.intercept if slope else np.nan,
             "msd.q_min": slope.q_min if slope else -1,
             "msd.q_max": slope.q_max if slope else -1,
+            "msd_centred.slope": (
+                stats["slope_centred"].slope if stats["slope_centred"] else np.nan
+            ),
         }
     )
     for c in COMPONENTS:

@@ -305,6 +305,11 @@ def msd_figure(ds: xr.Dataset):
     msd = ds["msd"].values[1:]
     fig, ax = plt.subplots(figsize=(5.8, 4.5))
     ax.loglog(q, msd, "o", ms=3, label=r"$\langle\rho^2\rangle(q)$")
+    if "msd_centred" in ds:
+        centred = ds["msd_centred"].values[1:]
+        slope_c = float(ds.attrs.get("msd_centred.slope", np.nan))
+        ax.loglog(q, centred, "s", ms=2, mfc="none", color="tab:gray",
+                  label=rf"about the mean drift (slope {slope_c:.2f})")  # fmt: skip
     if q.size:
         anchor_q, anchor_m = q[0], msd[0]
         ax.loglog(q, anchor_m * (q / anchor_q), "k--", lw=0.8, label="slope 1")

@@ -1,5 +1,6 @@
 # The mixing study (paper III.C, fig. 5): spin-up, tracers, MSD and CCDFs, then figures.
 from filsim.mixing import mixing_scene
+from filsim.pipeline import canonical
 
 
 rule tracers:
@@ -21,8 +22,8 @@ rule tracers:
         mem_mb=2000,
         runtime=60,
     params:
-        spec=config["tracers"],
-        scene=mixing_scene(config["scene"], config["tracers"]),
+        spec=canonical(config["tracers"]),
+        scene=canonical(mixing_scene(config["scene"], config["tracers"])),
     script:
         "../scripts/tracers.py"
 
@@ -31,11 +32,23 @@ rule tracers_figure:
     input:
         "results/tracers/mixing.nc",
     output:
-        tracers_png="results/figures/fig5ab_tracers.png",
+        tracers_png=report(
+            "results/figures/fig5ab_tracers.png",
+            caption="../report/fig5ab.rst",
+            category="paper figures",
+        ),
         tracers_pdf="results/figures/fig5ab_tracers.pdf",
-        msd_png="results/figures/fig5c_msd.png",
+        msd_png=report(
+            "results/figures/fig5c_msd.png",
+            caption="../report/fig5c.rst",
+            category="paper figures",
+        ),
         msd_pdf="results/figures/fig5c_msd.pdf",
-        cpdf_png="results/figures/fig5_cpdf.png",
+        cpdf_png=report(
+            "results/figures/fig5_cpdf.png",
+            caption="../report/fig5_cpdf.rst",
+            category="paper figures",
+        ),
         cpdf_pdf="results/figures/fig5_cpdf.pdf",
     log:
         "results/logs/tracers_figure.log",

@@ -310,6 +310,7 @@ def newton_krylov_hookstep(
     max_hooks: int = 30,
     fd_noise: float = EPS,
     map_errors: tuple[type[BaseException], ...] = MAP_ERRORS,
+    callback: Callable[[dict], None] | None = None,
 ) -> NewtonResult:
     """Solve ``F(x) = 0`` by Newton–Krylov with a hookstep trust region.
 
@@ -450,16 +451,26 @@ def newton_krylov_hookstep(
                     fx,
                 )
             x_try = x + dx
+            n_res += 1
             try:
                 f_try = np.asarray(residual(x_try), dtype=np.float64).ravel()
-                n_res += 1
                 nf_try = float(np.linalg.norm(f_try))
-                if not np.isfinite(nf_try):
-                    raise FloatingPointError("residual not finite")
             except map_errors:
-                n_res += 1
                 nf_try = math.inf
             ratio = (nf**2 - nf_try**2) / predicted if np.isfinite(nf_try) else -math.inf
+            if callback is not None:
+                callback(
+                    {
+                        "iteration": it,
+                        "residual_norm": nf,
+                        "trial_residual_norm": nf_try,
+                        "trust_radius": delta,
+                        "step_norm": dx_norm,
+                        "newton_step_norm": hook.newton_norm(),
+                        "ratio": ratio,
+                        "krylov_dim": y.size,
+                    }
+                )
             if ratio < 0.01:
                 delta = 0.5 * min(delta, dx_norm)
                 continue

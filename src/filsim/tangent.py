@@ -9,13 +9,17 @@ differences.
 
 What is differentiated
 ----------------------
-The kernel runs the scene's Rosenbrock method exactly as
-:func:`filsim.integrate.rosenbrock.advance` does (same operations in the
-same order, step control on the state only), so the state it returns is the
-one ``period_map`` returns, bitwise. The state part is a copy of that
-kernel's loop: a change there must be made here too
-(``tests/test_cycles.py::test_tangent_map_is_period_map_and_its_derivative``
-fails otherwise). Along every accepted step it differentiates the
+The kernel runs the scene's Rosenbrock method as
+:func:`filsim.integrate.rosenbrock.advance` does (same formulas, same step
+control on the state only), so the state it returns is the one
+``period_map`` returns, to rounding (about 1e-14 with N = 16; the stage
+sums are written out here, while ``advance`` skips zero coefficients). The
+state part is a copy of that kernel's loop: a change of its step control
+(first step, last-step rule, accept/reject) must be made here too, or the
+two trajectories drift apart by the integration tolerance, which the
+Newton solver tolerates but
+``tests/test_cycles.py::test_tangent_map_is_period_map_and_its_derivative``
+does not. Along every accepted step it differentiates the
 step formula with the step size held fixed: with ``W = I/(h gamma) -
 J(t, y)`` and stages ``W K_s = f(t + alpha_s h, Y_s) + h gamma_s f_t(t, y)
 + sum_j (c_sj/h) K_j``, ``Y_s = y + sum_j a_sj K_j``, the tangent ``v`` of
@@ -317,7 +321,7 @@ def tangent_period_map(
     -------
     (ndarray, ndarray)
         Positions at ``t = nT``, shape ``(N, dim)``, equal to
-        ``period_map(scene, positions, n_periods)``; and ``DF^n(positions)
+        ``period_map(scene, positions, n_periods)`` to rounding; and ``DF^n(positions)
         tangents`` with the shape of ``tangents``.
 
     Raises :class:`TangentError` if the integration fails and ``ValueError``

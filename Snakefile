@@ -16,6 +16,7 @@ include: "workflow/rules/bench.smk"
 include: "workflow/rules/phases.smk"
 include: "workflow/rules/theta.smk"
 include: "workflow/rules/tables.smk"
+include: "workflow/rules/cycles.smk"
 include: "workflow/rules/tracers.smk"
 
 

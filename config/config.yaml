@@ -114,3 +114,19 @@ tracers:
   tail_fraction: 0.1      # fraction of |dX_c| samples in the fitted CCDF tail
   seed: 0                 # seed of the bootstrap
   snapshot_period: 8      # fig. 5B shows the tracers at t = snapshot_period T
+
+# Periodic orbits of the period map (table II, figs. 2B and 3A-B; filsim.cycles).
+cycles:
+  search:
+    transient: 200        # period ends dropped before looking for near-recurrences
+    p_max: 3              # longest period searched (the paper went to ~130; cost grows with p)
+    threshold: 0.5        # recurrence distance |z_{n+p} - z_n| accepted as a seed (z: angles, l/a)
+    max_per_period: 1     # seeds tried per period
+    max_iter: 15          # Newton-Krylov-hookstep iterations per seed
+    tol: 1.0e-9           # relative residual |P^p(z) - z| / |z| accepted as converged
+    rtol: 1.0e-10         # integrator tolerance of the map (rtol = atol), tighter than the runs'
+    jvp: fd               # Jacobian-vector products: fd (2.8x faster) or tangent (exact)
+    floquet: 6            # leading Floquet multipliers per orbit
+  orbit_point:            # fig. 3A-B
+    sigma: 1.0
+    mubar: 1.67e+6

@@ -67,3 +67,16 @@ tracers:
   per_ring: 8
   n_boot: 20
   snapshot_period: 2
+
+cycles:
+  search:
+    transient: 4
+    p_max: 1
+    threshold: 10.0
+    max_per_period: 1
+    max_iter: 5
+    tol: 1.0e-7           # reachable with the smoke's integrator tolerance
+    rtol: 1.0e-10
+  orbit_point:
+    sigma: 1.0
+    mubar: 3.35e+4

@@ -103,7 +103,16 @@ def test_smoke_workflow_end_to_end(tmp_path):
     with xr.open_dataset(project / "results" / "phases.nc") as ds:
         assert ds.sizes == {"sigma": 1, "mubar": 2}
         assert set(ds["phase_code"].values.ravel()) <= set(range(5))
-    for name in ("fig2a_phase_diagram", "fig3c_theta_map", "fig4_bifurcation"):
+    for name in (
+        "fig1_setup",
+        "fig2a_phase_diagram",
+        "fig2b_leading_period",
+        "fig3ab_orbit",
+        "fig3c_theta_map",
+        "fig4_bifurcation",
+        "fig5ab_tracers",
+        "fig5c_msd",
+    ):
         assert (project / "results" / "figures" / f"{name}.png").is_file()
     shapes = sorted((project / "results" / "figures" / "shapes").rglob("*.png"))
     assert len(shapes) == 2
@@ -131,6 +140,9 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "phase_diagram": 1,
         "phase_diagram_figure": 1,
         "table1": 1,
+        "cycles": 1,
+        "table2": 1,
+        "leading_period_figure": 1,
         "all": 1,
     }
 

@@ -205,3 +205,41 @@ def bifurcation_to_file(
     ds.attrs.update(provenance())
     ds.attrs.update({"flow.sigma": sigma, "transient": transient, "keep": keep})
     write_dataset(ds, output)
+
+
+def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str | Path) -> None:
+    """Search one run's stroboscopic trajectory for periodic orbits and write every attempt.
+
+    ``params``: ``transient`` (period ends dropped), ``p_max``, ``threshold``
+    (recurrence distance in the map's unknowns), ``max_per_period`` (seeds
+    per period), ``max_iter``, ``tol`` (relative residual), ``rtol`` (the
+    integrator tolerance of the map, tighter than the runs'), ``jvp``
+    ('tangent' or 'fd'), ``floquet`` (multipliers per orbit).
+    """
+    import numpy as np
+
+    from .cycles import ShapeMap, cycles_dataset, find_cycles
+    from .io import read_run, scene_attrs, scene_from_dataset, write_dataset
+
+    run = read_run(run_path)
+    rtol = float(params["rtol"])
+    scene = scene_from_dataset(run).replace({"integrator.rtol": rtol, "integrator.atol": rtol})
+    fmap = ShapeMap(scene, jvp_method=params["jvp"])
+    positions = np.asarray(run["position"].values)[int(params["transient"]) :]
+    states = fmap.states(positions)
+    results, unique = find_cycles(
+        fmap,
+        states,
+        int(params["p_max"]),
+        float(params["threshold"]),
+        max_per_period=int(params["max_per_period"]),
+        tol=float(params["tol"]),
+        floquet=int(params["floquet"]),
+        max_iter=int(params["max_iter"]),
+    )
+    attrs = scene_attrs(scene)
+    attrs.update({f"cycles.param.{k}": v for k, v in params.items()})
+    attrs["cycles.unique_periods"] = ",".join(str(r.period) for r in unique)
+    attrs["run_file"] = str(run_path)
+    write_dataset(cycles_dataset(results, attrs), output)
+    print(f"{run_path}: {len(results)} attempts, unique periods {[r.period for r in unique]}")

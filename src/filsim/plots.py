@@ -378,3 +378,75 @@ def cpdf_figure(ds: xr.Dataset):
     fig.suptitle(f"CCDF of per-cycle displacements: {_mixing_label(ds)}", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def leading_period_figure(table_csv: str):
+    """Fig. 2B: the leading period (first in Sharkovskii's order) of each point's cycles."""
+    import csv as _csv
+
+    from .cycles import leading_period
+
+    with open(table_csv) as stream:
+        rows = list(_csv.reader(stream))
+    sigmas = [float(h.split("=")[1]) for h in rows[0][1:]]
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for row in rows[1:]:
+        mubar = float(row[0])
+        for sigma, cell in zip(sigmas, row[1:], strict=True):
+            periods = [int(p) for p in cell.split(",")] if cell not in ("-", "") else []
+            lead = leading_period(periods)
+            if lead == 0:
+                ax.scatter(mubar, sigma, marker="x", c="0.6", s=40)
+                continue
+            ax.scatter(mubar, sigma, s=90, c="tab:purple" if lead == 3 else "tab:blue")
+            ax.annotate(str(lead), (mubar, sigma), ha="center", va="center", fontsize=7, color="w")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$\bar\mu$")
+    ax.set_ylabel(r"$\sigma$")
+    ax.set_title("leading period in Sharkovskii's order (fig. 2B); x: no orbit converged")
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def orbit_figure(cycles: xr.Dataset, prefer_period: int = 3):
+    """Fig. 3A-B: one converged orbit in real space and in kappa(s) at t = 0, T, 2T, ..."""
+    from .shape import positions_from_curvature
+
+    ok = np.flatnonzero(cycles["success"].values.astype(bool))
+    fig, (ax_r, ax_k) = plt.subplots(1, 2, figsize=(10, 4.5))
+    if ok.size == 0:
+        for ax in (ax_r, ax_k):
+            ax.text(0.5, 0.5, "no converged orbit", ha="center", va="center")
+        return fig
+    periods = cycles["period"].values[ok]
+    pick = ok[np.argmin(np.abs(periods - prefer_period))]
+    period = int(cycles["period"].values[pick])
+    rest = float(cycles.attrs["derived.rest_length"])
+    arc = cycles["joint"].values * rest
+    cmap = plt.get_cmap("viridis")
+    for k in range(period + 1):
+        point = k % period
+        kappa = cycles["curvature"].values[pick, point]
+        bonds = cycles["bond_length"].values[pick, point]
+        psi = float(cycles["orientation"].values[pick, point])
+        pos = positions_from_curvature(kappa, rest, np.zeros(2), psi, bond_lengths=bonds)
+        colour = cmap(k / max(period, 1))
+        style = "--" if k == period else "-"
+        label = f"t = {k} T" + (" (on top of 0)" if k == period else "")
+        mid = pos[pos.shape[0] // 2]
+        ax_r.plot(pos[:, 0] - mid[0], pos[:, 1] - mid[1], style, color=colour, label=label)
+        ax_k.plot(arc, kappa, style, color=colour, label=label)
+    ax_r.set_aspect("equal", adjustable="datalim")
+    ax_r.set_title(f"period-{period} orbit in real space")
+    ax_k.set_xlabel("arc length s")
+    ax_k.set_ylabel(r"$\kappa(s)$")
+    ax_k.set_title(f"residual {float(cycles['residual'].values[pick]):.2g}")
+    ax_k.legend(fontsize=8)
+    fig.suptitle(
+        rf"$\bar\mu$ = {float(cycles.attrs['derived.mubar']):.3g}, "
+        rf"$\sigma$ = {float(cycles.attrs['flow.sigma']):g} (fig. 3A-B)",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig

@@ -79,3 +79,45 @@ def write_table1(scene_dict, mubars, sigmas, csv_path, tex_path) -> None:
         lines.append(f"{symbol} & {value.replace('_', ' ')} & {meaning} \\\\")
     lines += [r"\hline", r"\end{tabular}", ""]
     _atomic_text(tex_path, "\n".join(lines))
+
+
+def write_table2(cycle_files, csv_path, tex_path) -> dict:
+    """Table II: periods of the converged orbits per (mubar, sigma), in Sharkovskii order.
+
+    Returns ``{(mubar, sigma): [periods]}`` for the figure of leading periods.
+    """
+    from .cycles import sharkovskii_sorted
+    from .io import read_dataset
+
+    cells: dict[tuple[float, float], list[int]] = {}
+    for path in cycle_files:
+        ds = read_dataset(path)
+        key = (float(ds.attrs["derived.mubar"]), float(ds.attrs["flow.sigma"]))
+        ok = ds["success"].values.astype(bool)
+        cells[key] = sharkovskii_sorted(ds["period"].values[ok].tolist())
+    mubars = sorted({k[0] for k in cells})
+    sigmas = sorted({k[1] for k in cells})
+    buf = io.StringIO()
+    writer = csv.writer(buf)
+    writer.writerow(["mubar"] + [f"sigma={s:g}" for s in sigmas])
+    for mu in mubars:
+        row = [f"{mu:.3g}"]
+        for s in sigmas:
+            periods = cells.get((mu, s))
+            row.append(",".join(str(p) for p in periods) if periods else "-")
+        writer.writerow(row)
+    _atomic_text(csv_path, buf.getvalue())
+    lines = [r"\begin{tabular}{c" + "c" * len(sigmas) + "}", r"\hline"]
+    lines.append(r"$\bar\mu$ \textbackslash\ $\sigma$ & " + " & ".join(f"{s:g}" for s in sigmas))
+    lines[-1] += r" \\"
+    lines.append(r"\hline")
+    for mu in mubars:
+        mant, expo = f"{mu:.2e}".split("e")
+        entries = []
+        for s in sigmas:
+            periods = cells.get((mu, s))
+            entries.append(",".join(str(p) for p in periods) if periods else "--")
+        lines.append(f"${mant}\\times10^{{{int(expo)}}}$ & " + " & ".join(entries) + r" \\")
+    lines += [r"\hline", r"\end{tabular}", ""]
+    _atomic_text(tex_path, "\n".join(lines))
+    return cells

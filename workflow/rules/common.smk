@@ -12,6 +12,10 @@ THETA_POINT = (
     grid_label(config["theta_map"]["sigma"]),
     grid_label(config["theta_map"]["mubar"]),
 )
+ORBIT_POINT = (
+    grid_label(config["cycles"]["orbit_point"]["sigma"]),
+    grid_label(config["cycles"]["orbit_point"]["mubar"]),
+)
 BIFURCATION_SIGMA = grid_label(config["bifurcation"]["sigma"])
 BIFURCATION_MUBARS = [grid_label(m) for m in log_grid(**config["bifurcation"]["mubar"])]
 
@@ -52,12 +56,18 @@ def get_final_output():
         name=[
             "fig1_setup",
             "fig2a_phase_diagram",
+            "fig2b_leading_period",
+            "fig3ab_orbit",
             "fig3c_theta_map",
             "fig4_bifurcation",
         ],
         ext=["png", "pdf"],
     )
-    tables = expand("results/tables/table1_parameters.{ext}", ext=["csv", "tex"])
+    tables = expand(
+        "results/tables/{name}.{ext}",
+        name=["table1_parameters", "table2_cycles"],
+        ext=["csv", "tex"],
+    )
     tracers = expand(
         "results/figures/{name}.{ext}",
         name=["fig5ab_tracers", "fig5c_msd", "fig5_cpdf"],

@@ -81,6 +81,33 @@ properties:
           num: {type: integer, minimum: 1}
         required: [start, stop, num]
       keep: {type: integer, minimum: 1, default: 100}
+  cycles:
+    description: periodic orbits of the period map (filsim.pipeline.cycles_run_to_file)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      search:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          transient: {type: integer, minimum: 0, default: 200}
+          p_max: {type: integer, minimum: 1, default: 3}
+          threshold: {type: number, exclusiveMinimum: 0, default: 0.5}
+          max_per_period: {type: integer, minimum: 1, default: 1}
+          max_iter: {type: integer, minimum: 1, default: 15}
+          tol: {type: number, exclusiveMinimum: 0, default: 1.0e-9}
+          rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-10}
+          jvp: {type: string, enum: [fd, tangent], default: fd}
+          floquet: {type: integer, minimum: 0, default: 6}
+      orbit_point:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          sigma: {type: number, exclusiveMinimum: 0, default: 1.0}
+          mubar: {type: number, exclusiveMinimum: 0, default: 1.67e+6}
   figures:
     type: object
     default: {}

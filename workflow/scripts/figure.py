@@ -4,6 +4,8 @@ from filsim.io import read_dataset
 from filsim.pipeline import logged
 from filsim.plots import (
     bifurcation_figure,
+    leading_period_figure,
+    orbit_figure,
     phase_diagram_figure,
     save_figure,
     setup_sketch_figure,
@@ -19,8 +21,13 @@ FIGURES = {
 
 def main(inputs, params, output, log):
     with logged(log):
+        if params.figure == "leading_period":
+            save_figure(leading_period_figure(inputs[0]), output.png, output.pdf)
+            return
         ds = read_dataset(inputs[0])
-        if params.figure == "theta_map":
+        if params.figure == "orbit":
+            fig = orbit_figure(ds)
+        elif params.figure == "theta_map":
             fig = theta_map_figure(ds, transient=params.transient)
         else:
             fig = FIGURES[params.figure](ds)

@@ -1,0 +1,90 @@
+# Periodic orbits of the period map per grid point, table II, figs. 2B and 3A-B.
+
+
+rule cycles:
+    input:
+        "results/runs/sigma{sigma}/mubar{mubar}.nc",
+    output:
+        "results/cycles/sigma{sigma}/mubar{mubar}.nc",
+    log:
+        "results/logs/cycles/sigma{sigma}/mubar{mubar}.log",
+    benchmark:
+        "results/benchmarks/cycles/sigma{sigma}/mubar{mubar}.tsv"
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=600,
+    params:
+        cycles=canonical(config["cycles"]["search"]),
+    script:
+        "../scripts/cycles.py"
+
+
+rule table2:
+    input:
+        expand(
+            "results/cycles/sigma{sigma}/mubar{mubar}.nc", sigma=SIGMAS, mubar=MUBARS
+        ),
+    output:
+        csv="results/tables/table2_cycles.csv",
+        tex="results/tables/table2_cycles.tex",
+    log:
+        "results/logs/table2.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/table2.py"
+
+
+rule leading_period_figure:
+    input:
+        "results/tables/table2_cycles.csv",
+    output:
+        png=report(
+            "results/figures/fig2b_leading_period.png",
+            caption="../report/fig2b.rst",
+            category="paper figures",
+        ),
+        pdf="results/figures/fig2b_leading_period.pdf",
+    log:
+        "results/logs/leading_period_figure.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        figure="leading_period",
+    script:
+        "../scripts/figure.py"
+
+
+rule orbit_figure:
+    input:
+        f"results/cycles/sigma{ORBIT_POINT[0]}/mubar{ORBIT_POINT[1]}.nc",
+    output:
+        png=report(
+            "results/figures/fig3ab_orbit.png",
+            caption="../report/fig3ab.rst",
+            category="paper figures",
+        ),
+        pdf="results/figures/fig3ab_orbit.pdf",
+    log:
+        "results/logs/orbit_figure.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        figure="orbit",
+    script:
+        "../scripts/figure.py"

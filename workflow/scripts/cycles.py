@@ -1,0 +1,11 @@
+"""Snakemake adapter: periodic orbits of one run's period map."""
+
+from filsim.pipeline import cycles_run_to_file, logged
+
+
+def main(inputs, params, output, log):
+    with logged(log):
+        cycles_run_to_file(inputs[0], params.cycles, output[0])
+
+
+main(snakemake.input, snakemake.params, snakemake.output, snakemake.log[0])

@@ -77,10 +77,11 @@ def work_precision_figure(ds: xr.Dataset):
     cases = list(ds["case"].values)
     fig, axes = plt.subplots(1, len(cases), figsize=(4.6 * len(cases), 4.2), squeeze=False)
     markers = "os^vD<>p*h"
-    for ax, case in zip(axes[0], cases, strict=True):
-        sub = ds.sel(case=case)
+    for ci, ax in enumerate(axes[0]):
+        sub = ds.isel(case=ci)
         for k, method in enumerate(ds["method"].values):
-            row = sub.sel(method=method)
+            # positional: string coordinates read back from NetCDF need not be indexes
+            row = sub.isel(method=k)
             ok = np.isfinite(row["error_half"].values) & np.isfinite(row["wall_time"].values)
             if not ok.any():
                 continue
@@ -131,8 +132,8 @@ def stiffness_figure(ds: xr.Dataset):
     """Steps per period against mubar for each method at one tolerance."""
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     mubar = ds["mubar"].values
-    for method in ds["method"].values:
-        steps = ds["n_steps"].sel(method=method).values.astype(float)
+    for k, method in enumerate(ds["method"].values):
+        steps = ds["n_steps"].isel(method=k).values.astype(float)
         steps[steps < 0] = np.nan
         if np.isfinite(steps).any():
             ax.loglog(mubar, steps, "o-", label=str(method))

@@ -48,7 +48,8 @@ def test_derived_parameters_follow_the_papers_definitions(small_scene):
     fparams, iparams = small_scene.packed()
     np.testing.assert_allclose(
         fparams,
-        [d.mobility, d.bending_modulus / a, d.stretch_modulus / a, a, shear, d.omega],
+        [d.mobility, d.bending_modulus / a, d.stretch_modulus / a, a, shear, d.omega]
+        + [eta, 0.5 * fil.bead_diameter],  # read by non-local drag only
         rtol=1e-15,
     )
     assert iparams.tolist()[:2] == [fil.n_beads, fil.dim]

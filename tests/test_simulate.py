@@ -325,20 +325,41 @@ def test_step_limit_stops_with_a_clear_error(make_scene):
     assert 0 < result.extra_attrs["failure_time"] < result.strobe_times[0] + scene.derived().period
 
 
-@pytest.mark.parametrize("method", ["rodas4"])
-def test_absurd_tolerance_collapses_the_step_with_a_clear_error(make_scene, method):
-    # rodas4's six stages accumulate more rounding per step than a relative 1e-14 allows,
-    # so its controller drives the step to round-off (cash_karp and rodas3 can still meet
-    # it on this small non-stiff scene; the step limit and NaN cases cover them)
-    # an error per step below round-off of the state: no step can satisfy it
-    scene = make_scene(
-        {"integrator.method": method, "integrator.atol": 1e-30, "integrator.rtol": 1e-14}
+@pytest.mark.parametrize("method", ["cash_karp", "rodas3", "rodas4"])
+def test_kernels_report_a_step_below_round_off_as_a_collapse(make_scene, method):
+    # at t ~ 1e16 an interval of 16 is representable (doubles are 2 apart) but below the
+    # kernels' round-off floor 16 eps |t| = 36: no meaningful step fits
+    scene = make_scene()
+    fparams, iparams = scene.packed()
+    y = initial_positions(scene).ravel().copy()
+    counters = np.zeros(6, dtype=np.int64)
+    t0 = 1e16
+    status, _, t_reached = METHODS[method].advance(
+        y, t0, t0 + 16.0, 0.0, 1e-6, 1e-6, fparams, iparams, 100, counters
     )
+    assert status == STATUS_STEP_COLLAPSE
+    assert t_reached == t0
+
+
+def test_step_collapse_mid_run_gives_a_clear_error(make_scene, monkeypatch):
+    """The driver's report of a collapse names time, step size and bead, keeps good samples."""
+    real = METHODS["rodas4"]
+    calls = {"n": 0}
+
+    def advance(y, t0, t1, h, *rest):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            return STATUS_STEP_COLLAPSE, 1e-17, 0.5 * (t0 + t1)
+        return real.advance(y, t0, t1, h, *rest)
+
+    fake = Method(real.name, real.order, real.implicit, real.description, advance)
+    monkeypatch.setattr(simulate_module, "get_method", lambda name: fake)
     with pytest.raises(SimulationError) as err:
-        simulate(scene)
+        simulate(make_scene())
     _assert_names_time_step_and_bead(err.value)
     assert err.value.result.status == STATUS_STEP_COLLAPSE
     assert "step size collapsed" in str(err.value)
+    assert err.value.result.sample_positions.shape[0] == 3
 
 
 def test_failure_mid_run_keeps_every_good_sample(make_scene, monkeypatch):

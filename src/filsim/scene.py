@@ -42,6 +42,10 @@ from .model.rhs import DRAG_KINDS, FLOW_KINDS, N_FPARAMS, N_IPARAMS
 # springs' geometric nonlinearity: K = 1e5 costs three times more again).
 INEXTENSIBLE_K = 1.0e4
 
+# Methods valid with non-local drag: a W-method, which keeps its order with an
+# approximate Jacobian, and the explicit reference.
+NONLOCAL_METHODS = ("ros34pw2", "cash_karp")
+
 OBSERVABLES = (
     "curvature",
     "theta",
@@ -138,7 +142,9 @@ class Filament:
 
 @dataclass(frozen=True)
 class Fluid:
-    """The fluid. viscosity: eta [energy time / length^3]. drag: 'local' (isotropic)."""
+    """The fluid. viscosity: eta [energy time / length^3]. drag: 'local' (isotropic,
+    the paper's model) or 'rotne_prager' (hydrodynamic interactions between the beads,
+    filsim.model.mobility; O(N^2) per evaluation, use integrator.method 'ros34pw2')."""
 
     viscosity: float = 10.0
     drag: str = "local"
@@ -344,6 +350,8 @@ class Scene:
             d.rest_length,
             self.flow.shear_rate,
             d.omega,
+            self.fluid.viscosity,
+            0.5 * self.filament.bead_diameter,
         ]
         iparams = np.empty(N_IPARAMS, dtype=np.int64)
         iparams[:] = [

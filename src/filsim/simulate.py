@@ -20,7 +20,7 @@ from . import shape
 from .integrate import COUNTER_NAMES, N_COUNTERS, STATUS_MESSAGES, STATUS_OK, get_method
 from .model.forces import elastic_energy
 from .model.rhs import rhs
-from .scene import Scene, initial_positions
+from .scene import NONLOCAL_METHODS, Scene, initial_positions
 
 
 class SimulationError(RuntimeError):
@@ -89,6 +89,12 @@ def simulate(
     derived = scene.derived()
     fparams, iparams = scene.packed()
     method = get_method(scene.integrator.method)
+    if scene.fluid.drag == "rotne_prager" and method.name not in NONLOCAL_METHODS:
+        raise ValueError(
+            f"integrator.method = {method.name!r}: with fluid.drag = rotne_prager use one of "
+            f"{list(NONLOCAL_METHODS)}; the other implicit methods assume the exact "
+            "(local-drag) Jacobian"
+        )
     if positions0 is None:
         positions0 = initial_positions(scene)
     positions0 = np.asarray(positions0, dtype=float)

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import cash_karp, cvode, rosenbrock
+from . import cash_karp, cvode, rosenbrock, wmethod
 from ._common import COUNTER_NAMES, N_COUNTERS, STATUS_MESSAGES, STATUS_OK
 
 __all__ = [
@@ -72,6 +72,14 @@ METHODS: dict[str, Method] = {
     ),
     "rodas4": _rosenbrock_method(
         rosenbrock.RODAS4, "Rosenbrock RODAS4, order 4, L-stable, banded Jacobian"
+    ),
+    "ros34pw2": Method(
+        "ros34pw2",
+        wmethod.ORDER,
+        True,
+        "Rosenbrock W-method ROS34PW2, order 3, stiffly accurate; W = banded local-drag "
+        "Jacobian (exact for local drag, an approximation for rotne_prager drag)",
+        wmethod.advance,
     ),
     "cvode": Method(
         "cvode",

@@ -3,14 +3,21 @@
 Kernels receive the model as two small arrays so that every integrator can
 call the same function without Python objects (numba cannot take a dataclass):
 
-``fparams`` (float64): ``[mu0, k_bend, k_stretch, rest_length, shear_rate, omega]``
+``fparams`` (float64): ``[mu0, k_bend, k_stretch, rest_length, shear_rate, omega,
+viscosity, bead_radius]``
     mobility 1/(3 pi eta d) [1/(viscosity length)], B/a [energy], H/a
-    [energy/length^2], a [length], S [1/time], omega [1/time].
+    [energy/length^2], a [length], S [1/time], omega [1/time], eta
+    [viscosity], d/2 [length] (the last two are read only by non-local drag).
 ``iparams`` (int64): ``[n_beads, dim, flow_kind, drag_kind]``.
 
 The flow is ``U0 = gdot(t) * y * x_hat`` (paper eq. 1) with ``gdot = S`` for
 steady shear and ``S sin(omega t)`` for periodic shear; ``flow_kind = none``
-skips it entirely. Local isotropic drag is the only drag model in this module.
+skips it entirely. Drag: ``local`` (isotropic, ``mu0 F``, the paper's model)
+or ``rotne_prager`` (``M(R) F`` with the Rotne-Prager-Yamakawa mobility,
+:mod:`filsim.model.mobility`, O(N^2)). A local-drag call pays one integer
+comparison for the choice. The banded Jacobian (:mod:`filsim.model.jacobian`)
+is that of local drag; with ``rotne_prager`` it is only an approximation
+(the W-method ``ros34pw2`` is built for that).
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from .forces import elastic_forces
+from .mobility import rpy_velocities_serial
 
 # fparams layout
 P_MU0 = 0
@@ -27,7 +35,9 @@ P_KSTRETCH = 2
 P_REST = 3
 P_SHEAR = 4
 P_OMEGA = 5
-N_FPARAMS = 6
+P_VISCOSITY = 6
+P_RADIUS = 7
+N_FPARAMS = 8
 
 # iparams layout
 I_NBEADS = 0
@@ -42,7 +52,8 @@ FLOW_PERIODIC = 2
 FLOW_KINDS = {"none": FLOW_NONE, "steady_shear": FLOW_STEADY, "periodic_shear": FLOW_PERIODIC}
 
 DRAG_LOCAL = 0
-DRAG_KINDS = {"local": DRAG_LOCAL}
+DRAG_ROTNE_PRAGER = 1
+DRAG_KINDS = {"local": DRAG_LOCAL, "rotne_prager": DRAG_ROTNE_PRAGER}
 
 
 @njit(cache=True, error_model="numpy")
@@ -68,6 +79,9 @@ def rhs(t, positions, fparams, iparams, out):
     """Write the bead velocities ``dR/dt`` (flat, interleaved) into ``out``."""
     n_beads = iparams[I_NBEADS]
     dim = iparams[I_DIM]
+    if iparams[I_DRAG] == DRAG_ROTNE_PRAGER:
+        _rotne_prager_rhs(t, positions, fparams, iparams, out)
+        return
     elastic_forces(
         positions,
         n_beads,
@@ -80,6 +94,32 @@ def rhs(t, positions, fparams, iparams, out):
     mu0 = fparams[P_MU0]
     for k in range(n_beads * dim):
         out[k] *= mu0
+    flow_kind = iparams[I_FLOW]
+    if flow_kind != FLOW_NONE:
+        gdot = shear_rate_at(t, fparams, flow_kind)
+        for i in range(n_beads):
+            out[dim * i] += gdot * positions[dim * i + 1]
+
+
+@njit(cache=True, error_model="numpy")
+def _rotne_prager_rhs(t, positions, fparams, iparams, out):
+    """``out = M(R) F(R) + U0``: :func:`rhs` with the RPY mobility instead of ``mu0``."""
+    n_beads = iparams[I_NBEADS]
+    dim = iparams[I_DIM]
+    forces = np.empty(n_beads * dim)
+    elastic_forces(
+        positions,
+        n_beads,
+        dim,
+        fparams[P_KBEND],
+        fparams[P_KSTRETCH],
+        fparams[P_REST],
+        forces,
+    )
+    # one thread: see filsim.model.mobility, "Threads"
+    rpy_velocities_serial(
+        positions, forces, n_beads, dim, fparams[P_VISCOSITY], fparams[P_RADIUS], out
+    )
     flow_kind = iparams[I_FLOW]
     if flow_kind != FLOW_NONE:
         gdot = shear_rate_at(t, fparams, flow_kind)

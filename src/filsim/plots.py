@@ -101,7 +101,14 @@ def work_precision_figure(ds: xr.Dataset):
         ax.set_xlabel("wall time per period [s]")
         ax.set_ylabel("max bead error at T/2")
         ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].legend(fontsize=8)
+    # one legend for all panels: a method skipped in one case still appears
+    handles, labels = {}, []
+    for ax in axes[0]:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            if label not in handles:
+                handles[label] = handle
+                labels.append(label)
+    axes[0][0].legend([handles[k] for k in labels], labels, fontsize=8)
     fig.suptitle("work-precision (tolerance ladder rtol = atol; reference rodas4 at 1e-11)")
     fig.tight_layout()
     return fig

@@ -17,6 +17,7 @@ include: "workflow/rules/phases.smk"
 include: "workflow/rules/theta.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/cycles.smk"
+include: "workflow/rules/drag.smk"
 include: "workflow/rules/tracers.smk"
 
 

@@ -130,3 +130,21 @@ cycles:
   orbit_point:            # fig. 3A-B
     sigma: 1.0
     mubar: 1.67e+6
+
+# Local vs non-local (Rotne-Prager) drag at a few points (the paper's comparison).
+drag_comparison:
+  n_beads: 128            # fewer beads than the runs: the non-local product is O(N^2)
+  periods: 400            # periods per run
+  transient: 200          # period ends dropped before classifying
+  method: ros34pw2        # W-method, valid with the approximate Jacobian of non-local drag
+  rtol: 1.0e-6            # rtol = atol [length]
+  points:
+    - {mubar: 3.35e+5, sigma: 0.75}
+    - {mubar: 3.35e+5, sigma: 1.0}
+    - {mubar: 3.35e+5, sigma: 1.25}
+    - {mubar: 1.67e+6, sigma: 0.75}
+    - {mubar: 1.67e+6, sigma: 1.0}
+    - {mubar: 1.67e+6, sigma: 1.25}
+    - {mubar: 6.7e+6, sigma: 0.75}
+    - {mubar: 6.7e+6, sigma: 1.0}
+    - {mubar: 6.7e+6, sigma: 1.25}

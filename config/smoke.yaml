@@ -80,3 +80,12 @@ cycles:
   orbit_point:
     sigma: 1.0
     mubar: 3.35e+4
+
+drag_comparison:
+  n_beads: 12
+  periods: 6
+  transient: 2
+  method: ros34pw2
+  rtol: 1.0e-5
+  points:
+    - {mubar: 3.35e+5, sigma: 1.0}

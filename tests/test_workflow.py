@@ -106,6 +106,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
     for name in (
         "fig1_setup",
         "fig2a_phase_diagram",
+        "fig2a_drag_comparison",
         "fig2b_leading_period",
         "fig3ab_orbit",
         "fig3c_theta_map",
@@ -151,7 +152,14 @@ def test_smoke_workflow_end_to_end(tmp_path):
     smoke["phases"]["tol"] = 0.05
     (project / "config" / "changed.yaml").write_text(yaml.safe_dump(smoke, sort_keys=True))
     jobs = _job_counts(_run(["-n", "--configfile", "config/changed.yaml"], project))
-    assert jobs == {"phases": 2, "phase_diagram": 1, "phase_diagram_figure": 1, "all": 1}
+    assert jobs == {
+        "phases": 2,
+        "phase_diagram": 1,
+        "phase_diagram_figure": 1,
+        "drag_comparison": 1,
+        "drag_comparison_figure": 1,
+        "all": 1,
+    }
 
 
 def _job_counts(proc) -> dict[str, int]:

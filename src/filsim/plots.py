@@ -458,3 +458,31 @@ def orbit_figure(cycles: xr.Dataset, prefer_period: int = 3):
     )
     fig.tight_layout()
     return fig
+
+
+def drag_comparison_figure(ds: xr.Dataset):
+    """Phases with local drag (left) and Rotne-Prager drag (right) at the same points."""
+    from .phases import PHASES
+
+    drags = list(ds["drag"].values)
+    fig, axes = plt.subplots(1, len(drags), figsize=(5.2 * len(drags), 4), sharey=True)
+    mub, sig = ds["mubar"].values, ds["sigma"].values
+    for k, ax in enumerate(np.atleast_1d(axes)):
+        codes = ds["phase_code"].values[k]
+        periods = ds["period"].values[k]
+        for code, phase in enumerate(PHASES):
+            mask = codes == code
+            if mask.any():
+                marker, colour, label = PHASE_STYLE[phase]
+                ax.scatter(mub[mask], sig[mask], marker=marker, c=colour, s=70, label=label)
+        for x, y, c, p in zip(mub, sig, codes, periods, strict=True):
+            if c == PHASES.index("periodic"):
+                ax.annotate(str(int(p)), (x, y), xytext=(4, 4), textcoords="offset points")
+        ax.set_xscale("log")
+        ax.set_xlabel(r"$\bar\mu$")
+        ax.set_title(f"{drags[k]} drag, N = {ds.attrs.get('spec.n_beads', '?')}")
+        ax.grid(True, which="both", alpha=0.3)
+    np.atleast_1d(axes)[0].set_ylabel(r"$\sigma$")
+    np.atleast_1d(axes)[-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    return fig

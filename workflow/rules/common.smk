@@ -56,6 +56,7 @@ def get_final_output():
         name=[
             "fig1_setup",
             "fig2a_phase_diagram",
+            "fig2a_drag_comparison",
             "fig2b_leading_period",
             "fig3ab_orbit",
             "fig3c_theta_map",

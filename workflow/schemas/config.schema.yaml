@@ -108,6 +108,33 @@ properties:
         properties:
           sigma: {type: number, exclusiveMinimum: 0, default: 1.0}
           mubar: {type: number, exclusiveMinimum: 0, default: 1.67e+6}
+  drag_comparison:
+    description: local vs Rotne-Prager drag at a few points (filsim.pipeline.drag_comparison_to_file)
+    type: object
+    additionalProperties: false
+    default:
+      n_beads: 128
+      periods: 400
+      transient: 200
+      method: ros34pw2
+      rtol: 1.0e-6
+      points: [{mubar: 3.35e+5, sigma: 1.0}]
+    properties:
+      n_beads: {type: integer, minimum: 3}
+      periods: {type: integer, minimum: 1}
+      transient: {type: integer, minimum: 0}
+      method: {type: string, enum: [ros34pw2, cash_karp]}
+      rtol: {type: number, exclusiveMinimum: 0}
+      points:
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          properties:
+            mubar: {type: number, exclusiveMinimum: 0}
+            sigma: {type: number, exclusiveMinimum: 0}
+          required: [mubar, sigma]
   figures:
     type: object
     default: {}

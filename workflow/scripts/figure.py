@@ -4,6 +4,7 @@ from filsim.io import read_dataset
 from filsim.pipeline import logged
 from filsim.plots import (
     bifurcation_figure,
+    drag_comparison_figure,
     leading_period_figure,
     orbit_figure,
     phase_diagram_figure,
@@ -16,6 +17,7 @@ FIGURES = {
     "phase_diagram": phase_diagram_figure,
     "bifurcation": bifurcation_figure,
     "setup": setup_sketch_figure,
+    "drag_comparison": drag_comparison_figure,
 }
 
 

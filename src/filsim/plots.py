@@ -482,7 +482,20 @@ def drag_comparison_figure(ds: xr.Dataset):
         ax.set_xlabel(r"$\bar\mu$")
         ax.set_title(f"{drags[k]} drag, N = {ds.attrs.get('spec.n_beads', '?')}")
         ax.grid(True, which="both", alpha=0.3)
+    from matplotlib.ticker import NullFormatter
+
+    handles = {}
+    for ax in np.atleast_1d(axes):
+        ax.xaxis.set_minor_formatter(NullFormatter())  # minor labels of a short log axis collide
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
     np.atleast_1d(axes)[0].set_ylabel(r"$\sigma$")
-    np.atleast_1d(axes)[-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    np.atleast_1d(axes)[-1].legend(
+        list(handles.values()),
+        list(handles),
+        fontsize=8,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+    )
     fig.tight_layout()
     return fig

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from ..model.jacobian import W_LOCAL
 from . import cash_karp, cvode, rosenbrock, wmethod
 from ._common import COUNTER_NAMES, N_COUNTERS, STATUS_MESSAGES, STATUS_OK
 
@@ -53,7 +54,19 @@ def _rosenbrock_method(tableau: rosenbrock.RosenbrockTableau, description: str) 
 
     def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
         return rosenbrock.advance(
-            y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, *arrays, exponent
+            y,
+            t0,
+            t1,
+            h,
+            rtol,
+            atol,
+            fparams,
+            iparams,
+            max_steps,
+            counters,
+            *arrays,
+            W_LOCAL,
+            exponent,
         )
 
     return Method(tableau.name, tableau.order, True, description, advance)

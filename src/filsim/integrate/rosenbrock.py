@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..model.jacobian import jacobian_band
+from ..model.jacobian import approximate_jacobian
 from ..model.rhs import I_DIM, rhs, rhs_time_derivative
 from ._common import (
     C_JAC,
@@ -162,18 +162,23 @@ def advance(
     alpha,
     gamma_sum,
     new_f,
+    w_kind,
     error_exponent,
 ):
     """Integrate ``y`` in place from ``t0`` to exactly ``t1`` with a Rosenbrock tableau.
 
     Arguments and return values as :func:`filsim.integrate.cash_karp.advance`,
-    followed by the tableau's arrays (:class:`RosenbrockTableau`).
+    followed by the tableau's arrays (:class:`RosenbrockTableau`) and
+    ``w_kind``, the matrix each step factors
+    (:func:`filsim.model.jacobian.approximate_jacobian`): ``W_LOCAL``, the exact
+    Jacobian, for Rosenbrock tableaus; W-method tableaus accept the others.
     """
     n = y.shape[0]
     dim = iparams[I_DIM]
     half = 3 * dim - 1
     n_stages = m.shape[0]
     jac = np.empty((n, 2 * half + 1))
+    row_sums = np.zeros((n // dim, dim, dim))
     lu = np.zeros((n, 3 * half + 1))
     pivots = np.empty(n, dtype=np.int64)
     row_end = np.empty(n, dtype=np.int64)
@@ -209,7 +214,7 @@ def advance(
         if h_try < min_step(t):
             return STATUS_STEP_COLLAPSE, h_try, t
         if need_jac:
-            jacobian_band(t, y, fparams, iparams, jac)
+            approximate_jacobian(t, y, fparams, iparams, w_kind, row_sums, jac)
             rhs_time_derivative(t, y, fparams, iparams, f_time)
             counters[C_JAC] += 1
             need_jac = False

@@ -12,7 +12,7 @@ differentials of ``f`` and of ``W``; Hairer & Wanner, Solving ODEs II, IV.7,
 ``J`` decides stability (how long a step the stiff modes allow) and the
 error constants, including how well the embedded estimate tracks the error.
 
-Which W (:func:`approximate_jacobian`)
+Which W (:func:`filsim.model.jacobian.approximate_jacobian`)
 --------------------------------------
 * local drag: ``W`` = :func:`filsim.model.jacobian.jacobian_band`, the
   exact Jacobian ``-mu0 K + dU0/dR``. The method is then an ordinary
@@ -79,52 +79,14 @@ observed order 3 with the exact, the self-mobility, the row-sum and a zero
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from ..model.jacobian import jacobian_band
-from ..model.mobility import rpy_block_row_sums
-from ..model.rhs import (
-    DRAG_ROTNE_PRAGER,
-    FLOW_NONE,
-    I_DIM,
-    I_DRAG,
-    I_FLOW,
-    I_NBEADS,
-    P_MU0,
-    P_RADIUS,
-    P_VISCOSITY,
-    rhs,
-    rhs_time_derivative,
-    shear_rate_at,
-)
-from ._common import (
-    C_JAC,
-    C_LU,
-    C_REJECTED,
-    C_RHS,
-    C_SOLVE,
-    C_STEPS,
-    STATUS_MAX_STEPS,
-    STATUS_NOT_FINITE,
-    STATUS_OK,
-    STATUS_SINGULAR,
-    STATUS_STEP_COLLAPSE,
-    all_finite,
-    error_norm,
-    min_step,
-    step_factor,
-)
-from .banded import PIVOT_THRESHOLD, band_lu, band_solve
+# the choices of W live with the Jacobian; re-exported for studies and tests
+from ..model.jacobian import W_AUTO, W_LOCAL, W_ROW_SUM, W_ZERO  # noqa: F401
+from . import rosenbrock
 from .rosenbrock import RosenbrockTableau
 
 ORDER = 3
 EMBEDDED_ORDER = 2
-
-# Choices of W (approximate_jacobian). AUTO is what the registered method uses.
-W_AUTO = -1
-W_LOCAL = 0  # jacobian_band as it is: exact for local drag, mu0-scaled for RPY
-W_ROW_SUM = 1  # jacobian_band with each bead's rows scaled by D_i / mu0
-W_ZERO = 2  # W = 0: the method becomes an explicit 4-stage Runge-Kutta method
 
 # Rang & Angermann (2005), ROS34PW2; the standard (alpha, Gamma, b, bhat) form.
 GAMMA = 4.3586652150845900e-01
@@ -196,178 +158,6 @@ ROS34PW2 = transformed_tableau(
 )
 
 
-@njit(cache=True, error_model="numpy")
-def approximate_jacobian(t, y, fparams, iparams, w_kind, row_sums, jac):
-    """Write the W-method's ``W`` for ``w_kind`` (module docstring) into band storage ``jac``.
-
-    ``row_sums`` is (n_beads, dim, dim) scratch for the RPY block row sums.
-    ``W_AUTO`` is ``W_ROW_SUM`` for RPY drag and ``W_LOCAL`` otherwise.
-    """
-    n_beads = iparams[I_NBEADS]
-    dim = iparams[I_DIM]
-    half = 3 * dim - 1
-    n = n_beads * dim
-    if w_kind == W_AUTO:
-        w_kind = W_ROW_SUM if iparams[I_DRAG] == DRAG_ROTNE_PRAGER else W_LOCAL
-    if w_kind == W_ZERO:
-        for r in range(n):
-            for k in range(2 * half + 1):
-                jac[r, k] = 0.0
-        return
-    jacobian_band(t, y, fparams, iparams, jac)
-    if w_kind != W_ROW_SUM:
-        return
-    flow_kind = iparams[I_FLOW]
-    gdot = shear_rate_at(t, fparams, flow_kind) if flow_kind != FLOW_NONE else 0.0
-    rpy_block_row_sums(y, n_beads, dim, fparams[P_VISCOSITY], fparams[P_RADIUS], row_sums)
-    inv_mu0 = 1.0 / fparams[P_MU0]
-    old = np.empty(dim)
-    for i in range(n_beads):
-        r0 = dim * i
-        jac[r0, half + 1] -= gdot
-        # bead i couples to beads i-2 .. i+2: these columns lie in every row's band
-        for col in range(max(0, r0 - 2 * dim), min(n, r0 + 3 * dim)):
-            for b in range(dim):
-                old[b] = jac[r0 + b, half + col - r0 - b]
-            for a in range(dim):
-                acc = 0.0
-                for b in range(dim):
-                    acc += row_sums[i, a, b] * old[b]
-                jac[r0 + a, half + col - r0 - a] = acc * inv_mu0
-        jac[r0, half + 1] += gdot
-
-
-@njit(cache=True, error_model="numpy")
-def advance_w(
-    y,
-    t0,
-    t1,
-    h,
-    rtol,
-    atol,
-    fparams,
-    iparams,
-    max_steps,
-    counters,
-    w_kind,
-    gamma,
-    a,
-    c,
-    m,
-    e,
-    alpha,
-    gamma_sum,
-    error_exponent,
-):
-    """Integrate ``y`` in place from ``t0`` to exactly ``t1`` with a W-method tableau.
-
-    Arguments and return values as :func:`filsim.integrate.cash_karp.advance`,
-    then ``w_kind`` (``W_*``) and the tableau's arrays (:class:`RosenbrockTableau`
-    fields; every stage evaluates ``f``). ``W`` is evaluated once per accepted
-    step (``n_jac``) and factored once per attempt (``n_lu``); a rejected step
-    keeps it.
-    """
-    n = y.shape[0]
-    n_beads = iparams[I_NBEADS]
-    dim = iparams[I_DIM]
-    half = 3 * dim - 1
-    n_stages = m.shape[0]
-    jac = np.empty((n, 2 * half + 1))
-    lu = np.zeros((n, 3 * half + 1))
-    row_sums = np.zeros((n_beads, dim, dim))
-    pivots = np.empty(n, dtype=np.int64)
-    row_end = np.empty(n, dtype=np.int64)
-    stages = np.empty((n_stages, n))
-    f_stage = np.empty(n)
-    f_time = np.zeros(n)
-    y_stage = np.empty(n)
-    y_new = np.empty(n)
-    err = np.empty(n)
-    t = t0
-    if h <= 0.0:
-        rhs(t, y, fparams, iparams, f_stage)
-        counters[C_RHS] += 1
-        if not all_finite(f_stage):
-            return STATUS_NOT_FINITE, 0.0, t
-        scale = error_norm(f_stage, y, y, rtol, atol)
-        h = max(1e-3 / max(scale, 1e-300), 100.0 * min_step(t))
-    h_next = min(h, t1 - t0)
-    attempts = 0
-    need_w = True
-    while t < t1:
-        if attempts >= max_steps:
-            return STATUS_MAX_STEPS, h_next, t
-        attempts += 1
-        last = False
-        h_try = h_next
-        if t + h_try >= t1 - min_step(t1):
-            h_try = t1 - t
-            last = True
-        if h_try < min_step(t):
-            return STATUS_STEP_COLLAPSE, h_try, t
-        if need_w:
-            approximate_jacobian(t, y, fparams, iparams, w_kind, row_sums, jac)
-            rhs_time_derivative(t, y, fparams, iparams, f_time)
-            counters[C_JAC] += 1
-            need_w = False
-        diag = 1.0 / (h_try * gamma)
-        for r in range(n):
-            for k in range(2 * half + 1):
-                lu[r, k] = -jac[r, k]
-            for k in range(2 * half + 1, 3 * half + 1):
-                lu[r, k] = 0.0
-            lu[r, half] += diag
-        info = band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD)
-        counters[C_LU] += 1
-        if info != 0:
-            counters[C_REJECTED] += 1
-            h_next = 0.5 * h_try
-            if h_next < min_step(t):
-                return STATUS_SINGULAR, h_next, t
-            continue
-        for s in range(n_stages):
-            for k in range(n):
-                acc = y[k]
-                for j in range(s):
-                    acc += a[s, j] * stages[j, k]
-                y_stage[k] = acc
-            rhs(t + alpha[s] * h_try, y_stage, fparams, iparams, f_stage)
-            counters[C_RHS] += 1
-            for k in range(n):
-                acc = f_stage[k] + h_try * gamma_sum[s] * f_time[k]
-                for j in range(s):
-                    acc += (c[s, j] / h_try) * stages[j, k]
-                stages[s, k] = acc
-            band_solve(lu, n, half, pivots, row_end, stages[s])
-            counters[C_SOLVE] += 1
-        for k in range(n):
-            inc = 0.0
-            est = 0.0
-            for s in range(n_stages):
-                inc += m[s] * stages[s, k]
-                est += e[s] * stages[s, k]
-            y_new[k] = y[k] + inc
-            err[k] = est
-        if not all_finite(y_new):
-            counters[C_REJECTED] += 1
-            h_next = 0.2 * h_try
-            if h_next < min_step(t):
-                return STATUS_NOT_FINITE, h_next, t
-            continue
-        en = error_norm(err, y, y_new, rtol, atol)
-        fac = step_factor(en, error_exponent)
-        if en <= 1.0:
-            counters[C_STEPS] += 1
-            t = t1 if last else t + h_try
-            y[:] = y_new
-            need_w = True
-            h_next = max(h_next, h_try * fac) if last else h_try * fac
-        else:
-            counters[C_REJECTED] += 1
-            h_next = h_try * min(1.0, fac)
-    return STATUS_OK, h_next, t
-
-
 _ARRAYS = (
     ROS34PW2.gamma,
     ROS34PW2.a,
@@ -376,6 +166,7 @@ _ARRAYS = (
     ROS34PW2.e,
     ROS34PW2.alpha,
     ROS34PW2.gamma_sum,
+    ROS34PW2.new_f,
 )
 _EXPONENT = 1.0 / ROS34PW2.error_order
 
@@ -388,6 +179,6 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
     sides (4 per attempt). ``w_kind`` picks ``W`` (``W_AUTO``: the module
     docstring's choice; the others are for studies and tests).
     """
-    return advance_w(
-        y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_kind, *_ARRAYS, _EXPONENT
+    return rosenbrock.advance(
+        y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, *_ARRAYS, w_kind, _EXPONENT
     )

@@ -32,15 +32,20 @@ import numpy as np
 from numba import njit
 
 from .forces import bond_geometry
+from .mobility import rpy_block_row_sums
 from .rhs import (
+    DRAG_ROTNE_PRAGER,
     FLOW_NONE,
     I_DIM,
+    I_DRAG,
     I_FLOW,
     I_NBEADS,
     P_KBEND,
     P_KSTRETCH,
     P_MU0,
+    P_RADIUS,
     P_REST,
+    P_VISCOSITY,
     shear_rate_at,
 )
 
@@ -163,3 +168,52 @@ def band_to_dense(jac, n, half):
         for c in range(max(0, r - half), min(n, r + half + 1)):
             dense[r, c] = jac[r, half + c - r]
     return dense
+
+
+# The matrix W a linearly implicit step factors (approximate_jacobian). AUTO is
+# what ros34pw2 uses; Rosenbrock tableaus need W_LOCAL, the exact local-drag Jacobian.
+W_AUTO = -1
+W_LOCAL = 0  # jacobian_band as it is: exact for local drag, mu0-scaled for RPY
+W_ROW_SUM = 1  # jacobian_band with each bead's rows scaled by D_i / mu0
+W_ZERO = 2  # W = 0: the method becomes an explicit 4-stage Runge-Kutta method
+
+
+@njit(cache=True, error_model="numpy")
+def approximate_jacobian(t, y, fparams, iparams, w_kind, row_sums, jac):
+    """Write the W-method's ``W`` for ``w_kind`` (module docstring) into band storage ``jac``.
+
+    ``row_sums`` is (n_beads, dim, dim) scratch for the RPY block row sums.
+    ``W_AUTO`` is ``W_ROW_SUM`` for RPY drag and ``W_LOCAL`` otherwise.
+    """
+    n_beads = iparams[I_NBEADS]
+    dim = iparams[I_DIM]
+    half = 3 * dim - 1
+    n = n_beads * dim
+    if w_kind == W_AUTO:
+        w_kind = W_ROW_SUM if iparams[I_DRAG] == DRAG_ROTNE_PRAGER else W_LOCAL
+    if w_kind == W_ZERO:
+        for r in range(n):
+            for k in range(2 * half + 1):
+                jac[r, k] = 0.0
+        return
+    jacobian_band(t, y, fparams, iparams, jac)
+    if w_kind != W_ROW_SUM:
+        return
+    flow_kind = iparams[I_FLOW]
+    gdot = shear_rate_at(t, fparams, flow_kind) if flow_kind != FLOW_NONE else 0.0
+    rpy_block_row_sums(y, n_beads, dim, fparams[P_VISCOSITY], fparams[P_RADIUS], row_sums)
+    inv_mu0 = 1.0 / fparams[P_MU0]
+    old = np.empty(dim)
+    for i in range(n_beads):
+        r0 = dim * i
+        jac[r0, half + 1] -= gdot
+        # bead i couples to beads i-2 .. i+2: these columns lie in every row's band
+        for col in range(max(0, r0 - 2 * dim), min(n, r0 + 3 * dim)):
+            for b in range(dim):
+                old[b] = jac[r0 + b, half + col - r0 - b]
+            for a in range(dim):
+                acc = 0.0
+                for b in range(dim):
+                    acc += row_sums[i, a, b] * old[b]
+                jac[r0 + a, half + col - r0 - a] = acc * inv_mu0
+        jac[r0, half + 1] += gdot

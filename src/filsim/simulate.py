@@ -279,10 +279,11 @@ def observables(positions: np.ndarray, scene: Scene) -> dict[str, np.ndarray]:
     fparams, _ = scene.packed()
     n_shapes = positions.shape[0]
     out: dict[str, np.ndarray] = {}
+    # the shape functions take the whole stack (S, N, dim) at once
     if "curvature" in wanted:
-        out["curvature"] = np.array([shape.curvature(p, d.rest_length) for p in positions])
+        out["curvature"] = shape.curvature(positions, d.rest_length)
     if "theta" in wanted:
-        out["theta"] = np.array([shape.theta(p) for p in positions])
+        out["theta"] = np.asarray(shape.theta(positions))
     if "energy" in wanted:
         energies = np.array(
             [
@@ -300,13 +301,11 @@ def observables(positions: np.ndarray, scene: Scene) -> dict[str, np.ndarray]:
         out["bending_energy"] = energies[:, 0]
         out["stretching_energy"] = energies[:, 1]
     if "length" in wanted:
-        out["length"] = np.array([shape.contour_length(p) for p in positions])
-        out["max_bond_strain"] = np.array(
-            [shape.max_bond_strain(p, d.rest_length) for p in positions]
-        )
+        out["length"] = np.asarray(shape.contour_length(positions))
+        out["max_bond_strain"] = np.asarray(shape.max_bond_strain(positions, d.rest_length))
     if "end_to_end" in wanted:
-        out["end_to_end"] = np.array([shape.end_to_end(p) for p in positions])
+        out["end_to_end"] = np.asarray(shape.end_to_end(positions))
     if "self_crossing" in wanted:
-        out["self_crossing"] = np.array([shape.self_crossing(p) for p in positions], dtype=np.int8)
-        out["min_separation"] = np.array([shape.min_separation(p) for p in positions])
+        out["self_crossing"] = np.asarray(shape.self_crossing(positions), dtype=np.int8)
+        out["min_separation"] = np.asarray(shape.min_separation(positions))
     return out

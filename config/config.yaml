@@ -70,7 +70,11 @@ bench:
       - {mubar: 3.35e+6, warm_periods: 0}
       - {mubar: 3.35e+5, warm_periods: 3}
       - {mubar: 3.35e+6, warm_periods: 3}
-    methods: [rodas4, rodas3, cvode, scipy_lsoda, scipy_bdf, scipy_radau, cash_karp]
+      # non-local drag (Rotne-Prager; only ros34pw2 and cash_karp apply, the reference is
+      # ros34pw2 at 1e-11); N = 64 with d/a as at N = 256 lets the explicit method finish
+      - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager, n_beads: 64}
+      - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager}
+    methods: [rodas4, rodas3, ros34pw2, cvode, scipy_lsoda, scipy_bdf, scipy_radau, cash_karp]
     tolerances: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9]   # rtol = atol [length]
     method_tolerances:    # the explicit method is held by stability: one tolerance is enough
       cash_karp: [1.0e-6]

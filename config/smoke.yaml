@@ -40,7 +40,8 @@ bench:
   work_precision:
     cases:
       - {mubar: 3.35e+5, warm_periods: 0}
-    methods: [rodas4, rodas3, cvode, cash_karp]
+      - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager, n_beads: 8}
+    methods: [rodas4, rodas3, ros34pw2, cvode, cash_karp]
     tolerances: [1.0e-4, 1.0e-6]
     method_tolerances:
       cash_karp: [1.0e-6]

@@ -28,11 +28,24 @@ import numpy as np
 import xarray as xr
 
 from .integrate import COUNTER_NAMES, N_COUNTERS, STATUS_OK, Method, get_method
-from .scene import Scene, initial_positions
+from .scene import NONLOCAL_METHODS, Scene, initial_positions
 from .simulate import simulate
 
 REFERENCE_METHOD = "rodas4"
 REFERENCE_TOL = 1e-11
+# Non-local drag: the W-method stays third order with an approximate Jacobian,
+# whereas rodas4 would lose its order (it assumes the exact one).
+NONLOCAL_REFERENCE_METHOD = "ros34pw2"
+
+
+def reference_method(scene: Scene) -> str:
+    """The method of the tight reference run for ``scene`` (depends on its drag)."""
+    return NONLOCAL_REFERENCE_METHOD if scene.fluid.drag == "rotne_prager" else REFERENCE_METHOD
+
+
+def method_allowed(name: str, scene: Scene) -> bool:
+    """Whether ``name`` is valid for ``scene`` (non-local drag: W-method or explicit only)."""
+    return scene.fluid.drag != "rotne_prager" or name in NONLOCAL_METHODS
 
 
 def all_methods() -> dict[str, Method]:
@@ -113,7 +126,7 @@ def buckled_state(scene: Scene, warm_periods: int) -> np.ndarray:
         {
             "record.periods": warm_periods,
             "record.observables": [],
-            "integrator.method": REFERENCE_METHOD,
+            "integrator.method": reference_method(scene),
             "integrator.rtol": 1e-9,
             "integrator.atol": 1e-9,
         }
@@ -130,7 +143,7 @@ def amplification(scene: Scene, y0: np.ndarray, size: float = 1e-8, seed: int = 
     period = scene.derived().period
     rng = np.random.default_rng(seed)
     delta = size * rng.standard_normal(np.size(y0))
-    method = get_method(REFERENCE_METHOD)
+    method = get_method(reference_method(scene))
     times = [0.0, period / 2, period]
     base = integrate_to(method, scene, y0, times, REFERENCE_TOL)
     pert = integrate_to(method, scene, np.ravel(y0) + delta, times, REFERENCE_TOL)
@@ -178,28 +191,36 @@ def work_precision(
     wall = np.full(shape, np.nan)
     wall_min = np.full(shape, np.nan)
     status = np.full(shape, -1, dtype=np.int64)
+    probed = np.full(shape[:2], np.nan)
     counters = {name: np.full(shape, -1, dtype=np.int64) for name in COUNTER_NAMES}
     amp_half = np.full(len(cases), np.nan)
     amp_period = np.full(len(cases), np.nan)
     ref_check = np.full(len(cases), np.nan)
     mubar = np.array([scenes[c].derived().mubar for c in cases])
     skipped: list[str] = []
+    ref_names: list[str] = []
     for ci, case in enumerate(cases):
         scene = scenes[case]
         period = scene.derived().period
         warm = warm_periods[case] if isinstance(warm_periods, dict) else warm_periods
         y0 = buckled_state(scene, warm).ravel()
         times = [0.0, period / 2, period]
-        say(f"[{case}] reference ({REFERENCE_METHOD}, tol {REFERENCE_TOL:g})")
-        ref = integrate_to(get_method(REFERENCE_METHOD), scene, y0, times, REFERENCE_TOL)
+        ref_method = get_method(reference_method(scene))
+        ref_names.append(ref_method.name)
+        say(f"[{case}] reference ({ref_method.name}, tol {REFERENCE_TOL:g})")
+        ref = integrate_to(ref_method, scene, y0, times, REFERENCE_TOL)
         # the reference's own error, judged against a 10x looser run of itself
-        looser = integrate_to(get_method(REFERENCE_METHOD), scene, y0, times, 10 * REFERENCE_TOL)
+        looser = integrate_to(ref_method, scene, y0, times, 10 * REFERENCE_TOL)
         ref_check[ci] = float(np.abs(looser.states[0] - ref.states[0]).max())
         amp = amplification(scene, y0)
         amp_half[ci], amp_period[ci] = amp["half"], amp["period"]
         for mi, name in enumerate(methods):
+            if not method_allowed(name, scene):
+                skipped.append(f"{case}:{name} (not valid with {scene.fluid.drag} drag)")
+                continue
             method = _method(name)
             cost = probe_cost(method, scene, y0, max(tolerances))
+            probed[ci, mi] = cost
             if cost > budget_s:
                 skipped.append(f"{case}:{name} (probed {cost:.3g} s/period > {budget_s:g} s)")
                 say(f"[{case}] skip {name}: probed {cost:.3g} s per period")
@@ -242,6 +263,15 @@ def work_precision(
             amp_period,
             {"units": "1", "long_name": "growth of a perturbation over [0, T]"},
         ),
+        "probed_wall_time": (
+            ("case", "method"),
+            probed,
+            {
+                "units": "s",
+                "long_name": "wall time per period extrapolated from 5 % of a period at the "
+                "loosest tolerance (also for methods skipped by the budget)",
+            },
+        ),
         "reference_error": (
             ("case",),
             ref_check,
@@ -257,6 +287,9 @@ def work_precision(
             "method": list(methods),
             "tol": ("tol", np.asarray(tolerances, dtype=float), {"long_name": "rtol = atol"}),
             "mubar": ("case", mubar),
+            "n_beads": ("case", np.array([scenes[c].filament.n_beads for c in cases])),
+            "drag": ("case", [scenes[c].fluid.drag for c in cases]),
+            "reference_method": ("case", ref_names),
             "warm_periods": (
                 "case",
                 np.array(
@@ -281,7 +314,9 @@ def _bench_attrs(scenes: dict[str, Scene], repeats: int, budget_s: float):
     attrs.update(provenance())
     attrs.update(
         {
-            "reference_method": REFERENCE_METHOD,
+            "reference_method": (
+                f"{REFERENCE_METHOD} (local drag), {NONLOCAL_REFERENCE_METHOD} (rotne_prager)"
+            ),
             "reference_tol": REFERENCE_TOL,
             "repeats": repeats,
             "budget_s": budget_s,
@@ -306,12 +341,9 @@ def spatial_study(
     from .shape import theta
 
     say = progress or (lambda msg: None)
-    base = scene.filament
-    ratio = base.bead_diameter / (base.length / (base.n_beads - 1))
     thetas, walls, steps, lengths = [], [], [], []
     for n in n_beads:
-        d = ratio * base.length / (n - 1)
-        sc = scene.replace({"filament.n_beads": int(n), "filament.bead_diameter": d})
+        sc = scene.at_resolution(n)
         method = get_method(sc.integrator.method)
         y0 = initial_positions(sc).ravel()
         period = sc.derived().period
@@ -412,7 +444,16 @@ def run_study(
         scenes, warm = {}, {}
         for case in spec["cases"]:
             name = f"mubar{case['mubar']:.3g}-warm{case.get('warm_periods', 0)}"
-            scenes[name] = base.replace({"filament.mubar": float(case["mubar"])})
+            changes = {"filament.mubar": float(case["mubar"])}
+            drag = case.get("drag", "local")
+            if drag != "local":
+                name += f"-{drag}"
+                changes["fluid.drag"] = drag
+            scene = base
+            if "n_beads" in case:
+                scene = base.at_resolution(int(case["n_beads"]))
+                name += f"-N{int(case['n_beads'])}"
+            scenes[name] = scene.replace(changes)
             warm[name] = int(case.get("warm_periods", 0))
         return work_precision(
             scenes,

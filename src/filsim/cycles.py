@@ -79,7 +79,7 @@ from numpy.typing import NDArray
 from . import shape
 from .scene import Scene
 from .simulate import SimulationError
-from .strobe import period_map
+from .strobe import phase_map
 from .tangent import TANGENT_METHODS, TangentError, tangent_period_map
 
 __all__ = [
@@ -103,6 +103,7 @@ __all__ = [
     "recurrence_seeds",
     "same_orbit",
     "segment_lengths",
+    "segment_starts",
     "sharkovskii_key",
     "sharkovskii_sorted",
 ]
@@ -311,6 +312,7 @@ def newton_krylov_hookstep(
     fd_noise: float = EPS,
     map_errors: tuple[type[BaseException], ...] = MAP_ERRORS,
     callback: Callable[[dict], None] | None = None,
+    linear_model: Callable | None = None,
 ) -> NewtonResult:
     """Solve ``F(x) = 0`` by Newton–Krylov with a hookstep trust region.
 
@@ -336,6 +338,17 @@ def newton_krylov_hookstep(
         Newton step.
     max_hooks
         Trust-region reductions per iteration before giving up.
+    linear_model
+        Optional reduced linear problem (replaces ``jvp``):
+        ``linear_model(x, F(x)) -> (matvec, r0, lift)``; the step is ``dx =
+        lift(y)`` with ``y`` the coefficients of the Krylov vectors passed to
+        ``matvec`` so far, and the linearised residual ``F(x) + J dx`` must be
+        zero except in its last ``len(r0)`` components, where it is ``r0 + A
+        u`` (``A`` = ``matvec``'s operator, ``u`` = the combination of those
+        vectors). Condensed multiple shooting uses it
+        (:func:`_condensed_shooting`). The trust region bounds ``|u|`` by the
+        hook and then ``|dx|`` by scaling ``dx`` (the linear model of the
+        scaled step is ``(1 - alpha) F + alpha (F + J dx)``).
 
     Returns
     -------
@@ -406,7 +419,20 @@ def newton_krylov_hookstep(
         if it >= max_iter:
             return fail(f"not converged in {max_iter} iterations: |F| = {nf:.3g}", fx)
         it += 1
-        if jvp is None:
+        lift = None
+        r0 = fx
+        if linear_model is not None:
+            count = {"n": 0}
+            try:
+                reduced, r0, lift = linear_model(x, fx)
+            except map_errors as err:
+                return fail(f"Jacobian-vector product failed: {err}", fx)
+
+            def matvec(v, _reduced=reduced, _count=count):
+                _count["n"] += 1
+                return _reduced(v)
+
+        elif jvp is None:
             matvec, count = _fd_matvec(residual, x, fx, fd_noise)
         else:
             count = {"n": 0}
@@ -416,7 +442,7 @@ def newton_krylov_hookstep(
                 return jvp(_x, v)
 
         try:
-            q, h, beta = _arnoldi(matvec, fx, max_krylov, krylov_tol)
+            q, h, beta = _arnoldi(matvec, r0, max_krylov, krylov_tol)
         except map_errors as err:
             n_jvp += count["n"]
             n_res += count["n"] if jvp is None else 0
@@ -426,6 +452,8 @@ def newton_krylov_hookstep(
         hook = _Hook(h, beta)
         if delta is None:
             delta = hook.newton_norm()
+            if lift is not None and delta > 0:
+                delta = float(np.linalg.norm(lift(hook.vt.T @ hook.w_of(0.0))))
             if not delta > 0:
                 return fail(
                     f"no descent direction in the Krylov subspace at |F| = {nf:.3g} "
@@ -435,7 +463,18 @@ def newton_krylov_hookstep(
         accepted = False
         for _ in range(max_hooks):
             y, pred, hit = hook.step(delta)
-            dx = q[:, : y.size] @ y
+            if lift is None:
+                dx = q[:, : y.size] @ y
+            else:
+                dx = lift(y)
+                alpha = delta / max(float(np.linalg.norm(dx)), 1e-300)
+                if alpha < 1.0:
+                    e1 = np.zeros(y.size + 1)
+                    e1[0] = beta
+                    r_lin = q[:, : y.size + 1] @ (h[: y.size + 1, : y.size] @ y - e1)
+                    model = (1.0 - alpha) * fx
+                    model[-r_lin.size :] += alpha * r_lin
+                    pred, dx, hit = float(np.linalg.norm(model)), alpha * dx, True
             dx_norm = float(np.linalg.norm(dx))
             predicted = nf**2 - pred**2
             if not predicted > 1e-15 * nf**2:
@@ -500,10 +539,11 @@ class OrbitMap(Protocol):
 
     has_jvp: bool
     fd_noise: float
+    steps_per_period: int
 
-    def step(self, x: np.ndarray, n: int) -> np.ndarray: ...
+    def step(self, x: np.ndarray, n: int, start: int = 0) -> np.ndarray: ...
 
-    def jvp(self, x: np.ndarray, v: np.ndarray, n: int) -> np.ndarray: ...
+    def jvp(self, x: np.ndarray, v: np.ndarray, n: int, start: int = 0) -> np.ndarray: ...
 
     def difference(self, a: np.ndarray, b: np.ndarray) -> np.ndarray: ...
 
@@ -523,18 +563,19 @@ class IteratedMap:
     derivative: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
     fd_noise: float = EPS
     symmetry_shifts: tuple = ()
+    steps_per_period: int = 1
 
     @property
     def has_jvp(self) -> bool:
         return self.derivative is not None
 
-    def step(self, x, n=1):
+    def step(self, x, n=1, start=0):
         x = np.array(x, dtype=np.float64, copy=True).ravel()
         for _ in range(int(n)):
             x = np.asarray(self.func(x), dtype=np.float64).ravel()
         return x
 
-    def jvp(self, x, v, n=1):
+    def jvp(self, x, v, n=1, start=0):
         if self.derivative is None:
             return fd_jvp(self, x, v, n)
         v = np.asarray(v, dtype=np.float64)
@@ -554,7 +595,7 @@ class IteratedMap:
         return np.asarray(x, dtype=np.float64).copy()
 
 
-def fd_jvp(fmap, x, v, n=1, fx=None, noise=None):
+def fd_jvp(fmap, x, v, n=1, fx=None, noise=None, start=0):
     """Forward-difference ``Df^n(x) v``; ``v`` (n,) or a block (k, n).
 
     Step ``eps |v| = sqrt(noise) max(|x|, 1)`` with ``noise`` the map's
@@ -566,14 +607,14 @@ def fd_jvp(fmap, x, v, n=1, fx=None, noise=None):
     x = np.asarray(x, dtype=np.float64).ravel()
     v = np.asarray(v, dtype=np.float64)
     if fx is None:
-        fx = fmap.step(x, n)
+        fx = fmap.step(x, n, start=start)
     if v.ndim == 2:
-        return np.stack([fd_jvp(fmap, x, row, n, fx, noise) for row in v])
+        return np.stack([fd_jvp(fmap, x, row, n, fx, noise, start) for row in v])
     v_norm = float(np.linalg.norm(v))
     if v_norm == 0.0:
         return np.zeros_like(fx)
     eps = math.sqrt(max(noise, EPS)) * max(float(np.linalg.norm(x)), 1.0) / v_norm
-    return fmap.difference(fmap.step(x + eps * v.ravel(), n), fx) / eps
+    return fmap.difference(fmap.step(x + eps * v.ravel(), n, start=start), fx) / eps
 
 
 @dataclass(frozen=True)
@@ -583,14 +624,24 @@ class ShapeMap:
     scene: what to integrate (2-D). jvp_method: 'tangent' (tangent
     equations, :mod:`filsim.tangent`; needs a Rosenbrock integrator) or 'fd'
     (forward differences with ``eps |v| ~ sqrt(rtol) |z|``).
+    steps_per_period: ``m``; one step of the map is ``T / m`` of the flow
+    (:func:`filsim.strobe.phase_map`), so that multiple shooting can put
+    points inside a period. ``step(z, n, start)`` starts at phase ``start``
+    (mod ``m``); a period-``p`` orbit is ``p m`` steps. With ``m = 1`` it is
+    the period map.
     """
 
     scene: Scene
     jvp_method: str = "tangent"
+    steps_per_period: int = 1
 
     def __post_init__(self):
         if self.scene.filament.dim != 2:
             raise ValueError("`scene.filament.dim` must be 2 for the shape-space map")
+        if int(self.steps_per_period) != self.steps_per_period or self.steps_per_period < 1:
+            raise ValueError(
+                f"`steps_per_period` must be an integer >= 1, got {self.steps_per_period!r}"
+            )
         if self.jvp_method not in ("tangent", "fd"):
             raise ValueError(f"`jvp_method` must be 'tangent' or 'fd', got {self.jvp_method!r}")
         if self.jvp_method == "tangent" and self.scene.integrator.method not in TANGENT_METHODS:
@@ -685,19 +736,19 @@ class ShapeMap:
         return np.concatenate([dphi, dlen / self.rest_length, dpsi[:, :1]], axis=1)
 
     # ---- the map -----------------------------------------------------
-    def step(self, z, n=1) -> np.ndarray:
-        """``P^n(z)``: one integration of ``n`` periods (:func:`filsim.strobe.period_map`)."""
+    def step(self, z, n=1, start=0) -> np.ndarray:
+        """``P^n(z)``: one integration of ``n`` steps from phase ``start`` (:func:`phase_map`)."""
         z = self._check(z)
         try:
-            out = period_map(self.scene, self.to_positions(z), int(n))
+            out = phase_map(self.scene, self.to_positions(z), int(n), self.steps_per_period, start)
         except (SimulationError, ValueError) as err:
             raise MapError(str(err)) from err
         return self.from_positions(out)
 
-    def jvp(self, z, v, n=1) -> np.ndarray:
-        """``DP^n(z) v`` for ``v`` (2N-2,) or a block (k, 2N-2)."""
+    def jvp(self, z, v, n=1, start=0) -> np.ndarray:
+        """``DP^n(z) v`` for ``v`` (2N-2,) or a block (k, 2N-2), from phase ``start``."""
         if self.jvp_method == "fd":
-            return fd_jvp(self, z, v, n)
+            return fd_jvp(self, z, v, n, start=start)
         z = self._check(z)
         v = np.asarray(v, dtype=np.float64)
         block = np.atleast_2d(v)
@@ -706,7 +757,12 @@ class ShapeMap:
         positions = self.to_positions(z)
         try:
             out, dout = tangent_period_map(
-                self.scene, positions, self._positions_tangent(z, block), int(n)
+                self.scene,
+                positions,
+                self._positions_tangent(z, block),
+                int(n),
+                self.steps_per_period,
+                start,
             )
         except (TangentError, ValueError) as err:
             raise MapError(str(err)) from err
@@ -794,13 +850,27 @@ def segment_lengths(period: int, n_shoot: int) -> list[int]:
     return [q + 1] * r + [q] * (n_shoot - r)
 
 
+def segment_starts(segments) -> np.ndarray:
+    """Map step at which each segment starts: ``0, q_0, q_0 + q_1, ...``."""
+    return np.concatenate([[0], np.cumsum(segments)[:-1]]).astype(int)
+
+
+def _steps_per_period(fmap) -> int:
+    return int(getattr(fmap, "steps_per_period", 1))
+
+
 def _shooting_functions(fmap, segments, size):
-    """``F(X)`` and ``J(X) V`` of multiple shooting: ``F_k = P^{q_k}(z_k) - z_{k+1}`` (cyclic)."""
+    """``F(X)`` and ``J(X) V`` of multiple shooting: ``F_k = P^{q_k}(z_k) - z_{k+1}`` (cyclic).
+
+    Segment ``k`` starts at map step ``o_k`` (:func:`segment_starts`), which
+    sets its phase when the map is a fraction of a period.
+    """
     m = len(segments)
+    starts = segment_starts(segments)
 
     def residual(flat):
         pts = flat.reshape(m, size)
-        images = [fmap.step(pts[k], segments[k]) for k in range(m)]
+        images = [fmap.step(pts[k], segments[k], start=int(starts[k])) for k in range(m)]
         return np.concatenate([fmap.difference(images[k], pts[(k + 1) % m]) for k in range(m)])
 
     if not fmap.has_jvp:
@@ -810,25 +880,87 @@ def _shooting_functions(fmap, segments, size):
         pts = flat.reshape(m, size)
         vs = vflat.reshape(m, size)
         return np.concatenate(
-            [fmap.jvp(pts[k], vs[k], segments[k]) - vs[(k + 1) % m] for k in range(m)]
+            [
+                fmap.jvp(pts[k], vs[k], segments[k], start=int(starts[k])) - vs[(k + 1) % m]
+                for k in range(m)
+            ]
         )
 
     return residual, jvp
 
 
-def orbit_points(fmap, shooting_points, segments) -> np.ndarray:
-    """All ``sum(segments)`` orbit points, each from the shooting point that precedes it.
+def _condensed_shooting(fmap, segments, size):
+    """The Newton step of multiple shooting by condensation onto the first point.
 
-    ``orbit[k] = P^j(z_i)`` with ``z_i`` the last shooting point before ``k``;
-    integrating from the nearest shooting point keeps the error growth of an
-    unstable orbit to one segment.
+    The linearised equations ``A_k dz_k - dz_{k+1} = -F_k`` (``A_k`` the
+    derivative of segment ``k`` at its own shooting point, indices cyclic)
+    give ``dz_{k+1} = A_k dz_k + F_k`` and, closing the cycle, ``(Pi - I)
+    dz_0 = -b`` with ``Pi = A_{m-1} ... A_0`` and ``b`` the chain driven by
+    the ``F_k`` from ``dz_0 = 0``. GMRES on ``Pi - I`` converges like single
+    shooting (the spectrum of ``Pi`` clusters at 0 for a dissipative flow,
+    while the block-cyclic system's eigenvalues are the ``m``-th roots of
+    ``Pi``'s and spread around a circle), yet each ``A_k`` is linearised on
+    its own short segment, so the integrator's error is not amplified over
+    the whole period. The chain of each Krylov vector is kept, so the full
+    step ``dX`` costs no extra products.
     """
+    m = len(segments)
+    starts = segment_starts(segments)
+
+    def chain(pts, v, drive=None):
+        """``[v, A_0 v (+F_0), A_1(...) (+F_1), ...]`` (m+1 rows); the last closes on row 0."""
+        rows = [v]
+        for k in range(m):
+            nxt = fmap.jvp(pts[k], rows[-1], segments[k], start=int(starts[k]))
+            if drive is not None:
+                nxt = nxt + drive[k]
+            rows.append(np.asarray(nxt, dtype=np.float64))
+        return rows
+
+    def linear_model(flat, fflat):
+        pts = flat.reshape(m, size)
+        fk = fflat.reshape(m, size)
+        base = chain(pts, np.zeros(size), drive=fk)
+        b = base[-1]  # dz_m - dz_0 with dz_0 = 0: the closing residual
+        base_x = np.concatenate(base[:-1])
+        lifted = []
+
+        def matvec(v):
+            rows = chain(pts, np.asarray(v, dtype=np.float64))
+            lifted.append(np.concatenate(rows[:-1]))
+            return rows[-1] - rows[0]
+
+        def lift(y):
+            return base_x + np.asarray(lifted[: y.size]).T @ y
+
+        return matvec, b, lift
+
+    return linear_model
+
+
+def orbit_points(fmap, shooting_points, segments) -> np.ndarray:
+    """The orbit's points at period ends, each from the shooting point that precedes it.
+
+    With ``m = fmap.steps_per_period`` map steps per period, the period ends
+    are the map steps ``0, m, 2m, ...`` below ``sum(segments)``; ``orbit[k]``
+    is integrated from the last shooting point at or before step ``k m``, which
+    keeps the error growth of an unstable orbit to one segment.
+    """
+    m = _steps_per_period(fmap)
     pts = []
-    for z, q in zip(np.atleast_2d(shooting_points), segments, strict=True):
+    for z, q, o in zip(
+        np.atleast_2d(shooting_points), segments, segment_starts(segments), strict=True
+    ):
         current = np.asarray(z, dtype=np.float64).copy()
+        pos = -(-int(o) // m) * m  # first period end at or after the segment start
+        if pos >= o + q:
+            continue
+        if pos > o:
+            current = fmap.step(current, pos - o, start=int(o))
         pts.append(current)
-        for _ in range(1, q):
-            current = fmap.step(current, 1)
+        while pos + m < o + q:
+            current = fmap.step(current, m, start=pos)
+            pos += m
             pts.append(current)
     return np.stack([fmap.normalize(p) for p in pts])
 
@@ -870,10 +1002,12 @@ def floquet_multipliers(
     pts = np.atleast_2d(np.asarray(shooting_points, dtype=np.float64))
     size = pts.shape[1]
 
+    starts = segment_starts(segments)
+
     def matvec(v):
         v = np.asarray(v, dtype=np.float64).reshape(-1, size)
-        for z, q in zip(pts, segments, strict=True):
-            v = np.atleast_2d(fmap.jvp(z, v if v.shape[0] > 1 else v[0], q))
+        for z, q, o in zip(pts, segments, starts, strict=True):
+            v = np.atleast_2d(fmap.jvp(z, v if v.shape[0] > 1 else v[0], q, start=int(o)))
         return v
 
     if size <= dense_max or n_eig >= size - 1:
@@ -902,6 +1036,8 @@ def periodic_orbit(
     floquet: int = 10,
     min_period_tol: float = 1e-6,
     seed_index: int = -1,
+    condense: bool = True,
+    callback: Callable[[dict], None] | None = None,
 ) -> CycleResult:
     """Find a period-``period`` orbit of ``fmap`` near ``x0`` and post-process it.
 
@@ -913,11 +1049,13 @@ def periodic_orbit(
         Initial guess: one point (n,), or the shooting points (m, n)
         (``x0[k]`` near ``P^{q_0 + ... + q_{k-1}}(x0[0])``).
     period
-        ``p``: solve ``P^p(z) = z``.
+        ``p`` in periods: solve ``P^{p s}(z) = z`` with ``s =
+        fmap.steps_per_period`` map steps per period (1 for a period map).
     n_shoot
-        Number of shooting points ``m`` (segments of :func:`segment_lengths`);
-        default ``len(x0)`` for a 2-D ``x0``, else 1. With one point and ``m
-        > 1`` the others are made by iterating the map from it.
+        Number of shooting points ``m`` (segments of :func:`segment_lengths`
+        of the ``p s`` map steps); default ``len(x0)`` for a 2-D ``x0``, else
+        1. With one point and ``m > 1`` the others are made by iterating the
+        map from it.
     tol
         Relative residual ``|F|/|X|`` to reach.
     max_iter, max_krylov, krylov_tol, trust_radius
@@ -928,6 +1066,13 @@ def periodic_orbit(
         Tolerance of :func:`minimal_period`.
     seed_index
         Stored in the result.
+    condense
+        With several shooting points, solve each Newton step condensed on
+        the first point (:func:`_condensed_shooting`; needs ``fmap.jvp``,
+        finite differences of each segment when ``has_jvp`` is False) rather
+        than by GMRES on the whole block-cyclic system.
+    callback
+        Passed to :func:`newton_krylov_hookstep` (called at every trial step).
 
     Returns
     -------
@@ -939,14 +1084,15 @@ def periodic_orbit(
     """
     start = time.perf_counter()
     p = int(period)
+    n_steps = p * _steps_per_period(fmap)
     guess = np.asarray(x0, dtype=np.float64)
     if guess.ndim == 1:
         m = 1 if n_shoot is None else int(n_shoot)
-        segments = segment_lengths(p, m)
+        segments = segment_lengths(n_steps, m)
         pts = [guess.ravel().copy()]
         try:
-            for q in segments[:-1]:
-                pts.append(fmap.step(pts[-1], q))
+            for q, o in zip(segments[:-1], segment_starts(segments), strict=False):
+                pts.append(fmap.step(pts[-1], q, start=int(o)))
         except MAP_ERRORS as err:
             return _failed(guess, p, f"could not build shooting points: {err}", seed_index, start)
         pts = np.stack(pts)
@@ -955,15 +1101,18 @@ def periodic_orbit(
         m = pts.shape[0]
         if n_shoot is not None and int(n_shoot) != m:
             raise ValueError(f"`n_shoot` = {n_shoot} but `x0` holds {m} shooting points")
-        segments = segment_lengths(p, m)
+        segments = segment_lengths(n_steps, m)
     else:
         raise ValueError(f"`x0` must be (n,) or (m, n), got shape {guess.shape}")
     size = pts.shape[1]
     residual, jvp = _shooting_functions(fmap, segments, size)
+    linear_model = _condensed_shooting(fmap, segments, size) if condense and m > 1 else None
     res = newton_krylov_hookstep(
         residual,
         pts.ravel(),
         jvp=jvp,
+        linear_model=linear_model,
+        callback=callback,
         tol=tol,
         max_iter=max_iter,
         max_krylov=max_krylov,
@@ -1000,10 +1149,14 @@ def periodic_orbit(
         if d < p:
             message += f"; minimal period {d} (solved for {p})"
             orbit = orbit[:d]
-            # shooting points for DP^d: the orbit points at the segment starts of period d
-            seg_d = segment_lengths(d, min(m, d))
-            starts = np.concatenate([[0], np.cumsum(seg_d)[:-1]]).astype(int)
-            shoot_d, segs = orbit[starts], seg_d
+            # DP^d: the shooting points inside the first d periods, the segment
+            # that crosses d periods cut there (the chain closes on z_0)
+            end = d * _steps_per_period(fmap)
+            offs = segment_starts(segments)
+            keep = offs < end
+            shoot_d = shoot[keep]
+            kept = zip(np.asarray(segments)[keep], offs[keep], strict=True)
+            segs = [int(min(q, end - o)) for q, o in kept]
         else:
             shoot_d, segs = shoot, segments
         mult = (
@@ -1139,6 +1292,18 @@ def recurrence_seeds(
     return seeds
 
 
+def _phase_points(fmap, period_ends, s):
+    """Shooting points at every map step: each period end and its ``s - 1`` images."""
+    pts = []
+    for z in period_ends:
+        current = np.asarray(z, dtype=np.float64).copy()
+        pts.append(current)
+        for j in range(1, s):
+            current = fmap.step(current, 1, start=j - 1)
+            pts.append(current)
+    return np.stack(pts)
+
+
 def find_cycles(
     fmap,
     states,
@@ -1157,7 +1322,10 @@ def find_cycles(
 
     Seeds from :func:`recurrence_seeds`; each is solved with
     :func:`periodic_orbit` using ``ceil(p / max_segment)`` shooting points
-    taken from the trajectory itself (``states[index + offset_k]``).
+    taken from the trajectory itself (``states[index + offset_k]``). When
+    the map takes ``s = fmap.steps_per_period > 1`` steps per period, every
+    map step is a segment: the ``p s`` shooting points are the trajectory's
+    period ends ``states[index + j]`` and the map steps from each of them.
     Returns ``(all_results, unique)``: every attempt (failures included, with
     their ``seed_index``) and the distinct converged orbits
     (:func:`deduplicate`, identifying symmetric copies when
@@ -1166,11 +1334,21 @@ def find_cycles(
     """
     x = np.atleast_2d(np.asarray(states, dtype=np.float64))
     results = []
+    s = _steps_per_period(fmap)
     for seed in recurrence_seeds(x, p_max, threshold, fmap.difference, max_per_period):
-        m = math.ceil(seed.period / max_segment)
-        segments = segment_lengths(seed.period, m)
-        offsets = np.concatenate([[0], np.cumsum(segments)[:-1]]).astype(int)
-        guess = x[seed.index + offsets]
+        if s == 1:
+            m = math.ceil(seed.period / max_segment)
+            segments = segment_lengths(seed.period, m)
+            guess = x[seed.index + segment_starts(segments)]
+        else:
+            try:
+                guess = _phase_points(fmap, x[seed.index : seed.index + seed.period], s)
+            except MAP_ERRORS as err:
+                start = time.perf_counter()
+                results.append(
+                    _failed(x[seed.index], seed.period, f"seed: {err}", seed.index, start)
+                )
+                continue
         results.append(
             periodic_orbit(
                 fmap, guess, seed.period, tol=tol, floquet=floquet, seed_index=seed.index, **solver

@@ -265,7 +265,7 @@ def drag_comparison_to_file(
 
     base = Scene.from_dict(base_scene)
     n_beads = int(spec["n_beads"])
-    ratio = base.filament.bead_diameter / (base.filament.length / (base.filament.n_beads - 1))
+    resolved = base.at_resolution(n_beads)
     drags = ["local", "rotne_prager"]
     points = spec["points"]
     codes = np.full((len(drags), len(points)), -1, dtype=np.int8)
@@ -273,10 +273,8 @@ def drag_comparison_to_file(
     walls = np.full((len(drags), len(points)), np.nan)
     for i, drag in enumerate(drags):
         for j, point in enumerate(points):
-            scene = base.replace(
+            scene = resolved.replace(
                 {
-                    "filament.n_beads": n_beads,
-                    "filament.bead_diameter": ratio * base.filament.length / (n_beads - 1),
                     "filament.mubar": float(point["mubar"]),
                     "flow.sigma": float(point["sigma"]),
                     "fluid.drag": drag,

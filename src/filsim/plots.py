@@ -89,12 +89,19 @@ def work_precision_figure(ds: xr.Dataset):
                 row["wall_time"].values[ok],
                 row["error_half"].values[ok],
                 marker=markers[k % len(markers)],
+                color=f"C{k % 10}",  # one colour per method across panels
                 label=str(method),
             )
         ax.axhline(1e-6, color="grey", lw=0.8, ls=":")
         amp = float(sub["amplification_period"])
+        extra = ""
+        if "drag" in sub.coords and str(sub["drag"].values) != "local":
+            extra = f", {sub['drag'].values} drag, N = {int(sub['n_beads'])}"
+            extra += f"\nreference {sub['reference_method'].values}"
+        elif "n_beads" in sub.coords:
+            extra = f", N = {int(sub['n_beads'])}"
         ax.set_title(
-            rf"$\bar\mu$ = {float(sub['mubar']):.3g}, warm {int(sub['warm_periods'])} T"
+            rf"$\bar\mu$ = {float(sub['mubar']):.3g}, warm {int(sub['warm_periods'])} T{extra}"
             f"\namplification over T: {amp:.2g}",
             fontsize=9,
         )
@@ -109,7 +116,10 @@ def work_precision_figure(ds: xr.Dataset):
                 handles[label] = handle
                 labels.append(label)
     axes[0][0].legend([handles[k] for k in labels], labels, fontsize=8)
-    fig.suptitle("work-precision (tolerance ladder rtol = atol; reference rodas4 at 1e-11)")
+    fig.suptitle(
+        "work-precision (tolerance ladder rtol = atol; reference rodas4 at 1e-11, "
+        "ros34pw2 for non-local drag)"
+    )
     fig.tight_layout()
     return fig
 

@@ -405,6 +405,21 @@ class Scene:
             _set_dotted(data, key, value)
         return Scene.from_dict(data)
 
+    def at_resolution(self, n_beads: int) -> Scene:
+        """The same filament with ``n_beads`` beads and the same bead diameter to bond ratio.
+
+        Keeping ``d/a`` fixed keeps the drag per unit length, hence the
+        continuum limit; the other parameters (L, mubar, K) are unchanged.
+        """
+        fil = self.filament
+        ratio = fil.bead_diameter / (fil.length / (fil.n_beads - 1))
+        return self.replace(
+            {
+                "filament.n_beads": int(n_beads),
+                "filament.bead_diameter": ratio * fil.length / (int(n_beads) - 1),
+            }
+        )
+
 
 def _normalise(section) -> None:
     """Make a section's values plain Python in place: numpy scalars become Python

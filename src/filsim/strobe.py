@@ -27,13 +27,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import shape
+from .integrate import get_method
+from .integrate._common import N_COUNTERS, STATUS_MESSAGES, STATUS_OK
 from .scene import Scene
-from .simulate import RunResult, simulate
+from .simulate import RunResult, SimulationError, _check_initial_state, simulate
 
 __all__ = [
     "curvature_sequence",
     "flat_period_map",
     "period_map",
+    "phase_map",
     "remove_rigid_motion",
     "theta_sequence",
 ]
@@ -93,6 +96,75 @@ def period_map(scene: Scene, positions: NDArray[np.float64], n_periods: int = 1)
         return positions.copy()
     result = simulate(_strobe_scene(scene, n), positions)
     return result.strobe_positions[-1].copy()
+
+
+def phase_map(
+    scene: Scene,
+    positions: NDArray[np.float64],
+    n_steps: int,
+    steps_per_period: int = 1,
+    start: int = 0,
+) -> np.ndarray:
+    """The flow map over ``n_steps`` phase steps of ``T / steps_per_period``.
+
+    Integrates from ``t0 = start T / m`` to ``(start + n_steps) T / m`` (``m =
+    steps_per_period``), landing on every ``T / m``, with the scene's own first
+    step at ``t0``: a pure function of ``positions`` and ``start mod m`` (the
+    flow is T-periodic). ``phase_map(scene, x, n, 1)`` is
+    ``period_map(scene, x, n)`` bit for bit.
+
+    This is what multiple shooting inside a period needs
+    (:class:`filsim.cycles.ShapeMap`): at large mubar one period amplifies
+    perturbations by 1e5..1e9 (the compression half), so the integrator's
+    error at ``T`` is amplified alike, while over ``T / m`` the amplification
+    is roughly its ``m``-th root. Raises
+    :class:`filsim.simulate.SimulationError` if the integrator fails.
+    """
+    n = operator.index(n_steps)
+    m = operator.index(steps_per_period)
+    k0 = operator.index(start)
+    if n < 0 or m < 1:
+        raise ValueError(f"need n_steps >= 0 and steps_per_period >= 1, got {n}, {m}")
+    positions = np.asarray(positions, dtype=np.float64)
+    fil = scene.filament
+    if positions.shape != (fil.n_beads, fil.dim):
+        raise ValueError(
+            f"`positions` has shape {positions.shape}, expected ({fil.n_beads}, {fil.dim})"
+        )
+    if n == 0:
+        return positions.copy()
+    if not np.all(np.isfinite(positions)):
+        raise ValueError("`positions` contains non-finite values")
+    fparams, iparams = scene.packed()
+    _check_initial_state(positions, fparams, iparams)
+    method = get_method(scene.integrator.method)
+    integ = scene.integrator
+    times = phase_times(scene.derived().period, n, m, k0)
+    y = positions.ravel().copy()
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    h = integ.first_step
+    for k in range(1, n + 1):
+        status, h, t_reached = method.advance(
+            y, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams, iparams,
+            integ.max_steps, counters,
+        )  # fmt: skip
+        if status != STATUS_OK:
+            raise SimulationError(
+                f"{STATUS_MESSAGES[int(status)]} at t = {t_reached:.9g} "
+                f"(phase step {k} of {n}) with step size {h:.3g}",
+                None,
+            )
+    return y.reshape(positions.shape)
+
+
+def phase_times(period: float, n_steps: int, steps_per_period: int, start: int) -> np.ndarray:
+    """``t_k = (k0 + k) T / m`` for ``k = 0..n``, with ``k0 = start mod m`` [time].
+
+    The same floats as the grid of :func:`filsim.simulate.simulate` with
+    ``samples_per_period = m``, so ``m = 1`` reproduces ``period_map``.
+    """
+    k0 = start % steps_per_period
+    return (k0 + np.arange(n_steps + 1)) * (period / steps_per_period)
 
 
 def flat_period_map(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:

@@ -77,6 +77,7 @@ from .model.jacobian import jacobian_band
 from .model.rhs import I_DIM, P_REST, rhs, rhs_time_derivative
 from .scene import Scene
 from .simulate import _check_initial_state
+from .strobe import phase_times
 
 __all__ = ["TangentError", "tangent_period_map", "TANGENT_METHODS"]
 
@@ -301,6 +302,8 @@ def tangent_period_map(
     positions: NDArray[np.float64],
     tangents: NDArray[np.float64],
     n_periods: int = 1,
+    steps_per_period: int = 1,
+    start: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``F^n`` and its derivative along ``tangents``, by the tangent equations.
 
@@ -315,7 +318,9 @@ def tangent_period_map(
         Tangent vectors, one ``(N, dim)`` or a block ``(k, N, dim)`` [length];
         not modified.
     n_periods
-        Number of periods ``n >= 0``.
+        Number of periods ``n >= 0``; with ``steps_per_period = m > 1``,
+        the number of phase steps of ``T / m``, starting at phase ``start``
+        (as :func:`filsim.strobe.phase_map`).
 
     Returns
     -------
@@ -357,8 +362,7 @@ def tangent_period_map(
         _check_initial_state(positions, fparams, iparams)
         tab = TABLEAUS[method]
         arrays = (tab.gamma, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_sum, tab.new_f)
-        period = scene.derived().period
-        times = np.arange(n + 1) * (period / 1)  # the grid of filsim.simulate
+        times = phase_times(scene.derived().period, n, int(steps_per_period), int(start))
         integ = scene.integrator
         h = integ.first_step
         counters = np.zeros(N_COUNTERS, dtype=np.int64)

@@ -164,6 +164,8 @@ properties:
               properties:
                 mubar: {type: number, exclusiveMinimum: 0}
                 warm_periods: {type: integer, minimum: 0, default: 0}
+                drag: {type: string, enum: [local, rotne_prager], default: local}
+                n_beads: {type: integer, minimum: 3}
               required: [mubar]
           methods: {type: array, minItems: 1, items: {type: string}}
           tolerances: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}

@@ -129,8 +129,13 @@ cycles:
     max_iter: 15          # Newton-Krylov-hookstep iterations per seed
     tol: 1.0e-9           # relative residual |P^p(z) - z| / |z| accepted as converged
     rtol: 1.0e-10         # integrator tolerance of the map (rtol = atol), tighter than the runs'
-    jvp: fd               # Jacobian-vector products: fd (2.8x faster) or tangent (exact)
+    jvp: tangent          # Jacobian-vector products: tangent (exact derivative of the discrete
+                          # map) or fd (cheaper, but its O(eps) error stalls Newton on the
+                          # strongly nonlinear buckled segments at N = 256)
     floquet: 6            # leading Floquet multipliers per orbit
+    steps_per_period: 4   # shooting points per period (T/4 apart): one period amplifies
+                          # perturbations by up to 1e9 at large mubar, and so the integrator's
+                          # error; a quarter period by roughly its 4th root
   orbit_point:            # fig. 3A-B
     sigma: 1.0
     mubar: 1.67e+6

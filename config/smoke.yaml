@@ -78,6 +78,8 @@ cycles:
     max_iter: 5
     tol: 1.0e-7           # reachable with the smoke's integrator tolerance
     rtol: 1.0e-10
+    jvp: tangent
+    steps_per_period: 2
   orbit_point:
     sigma: 1.0
     mubar: 3.35e+4

@@ -165,6 +165,18 @@ def test_finite_difference_jvp_and_multiple_shooting_logistic():
     assert same_orbit(res.orbit, exact.orbit, tol=1e-12)
 
 
+def test_condensed_and_block_shooting_agree_logistic():
+    """Three shooting points: the step condensed onto the first point (default) and
+    GMRES on the whole block-cyclic system converge to the same 3-cycle."""
+    condensed = periodic_orbit(logistic_map(), np.array([0.5]), 3, n_shoot=3, tol=1e-14)
+    block = periodic_orbit(logistic_map(), np.array([0.5]), 3, n_shoot=3, tol=1e-14, condense=False)
+    assert condensed.success and block.success, (condensed.message, block.message)
+    assert same_orbit(condensed.orbit, block.orbit, tol=1e-12)
+    roots = logistic_period3_roots()
+    for x in condensed.orbit[:, 0]:
+        assert np.abs(roots - x).min() < 1e-10  # the polynomial roots are good to ~1e-11
+
+
 def test_hookstep_rescues_overshooting_newton():
     """F = arctan: plain Newton diverges from |x0| > 1.39, the trust region does not."""
     res = newton_krylov_hookstep(
@@ -421,6 +433,58 @@ def test_shape_map_jvp_tangent_vs_finite_differences(straight_map, rng):
     assert np.allclose(fd_jvp(straight_map, z, v), forward, rtol=1e-12, atol=1e-14)
 
 
+def test_phase_steps_tangent_and_map(straight_map, rng):
+    """A map of T/4 steps: its steps from a phase compose to the period map, and its
+    tangent equals central differences of the same steps (started at phase 2)."""
+    quarter = ShapeMap(straight_map.scene, steps_per_period=4)
+    z = bent_z(straight_map, rng)
+    whole = straight_map.step(z)
+    assert np.abs(quarter.difference(quarter.step(z, 4), whole)).max() < 1e-8
+    half = quarter.step(z, 2)
+    assert np.abs(quarter.difference(quarter.step(half, 2, start=2), whole)).max() < 1e-8
+    v = rng.normal(size=z.size)
+    tangent = quarter.jvp(half, v, 1, start=2)
+    # central differences err by O(eps^2) (truncation) plus O(rtol / eps) (the step
+    # control reacting to the perturbation), balanced near rtol^(1/3) ~ 5e-4 at
+    # rtol = 1e-10 with a floor ~ rtol^(2/3) ~ 2e-7 (times the map's constants)
+    gaps = []
+    for eps in (1e-3, 3e-4, 1e-4, 3e-5):
+        central = quarter.difference(
+            quarter.step(half + eps * v, 1, start=2), quarter.step(half - eps * v, 1, start=2)
+        ) / (2 * eps)
+        gaps.append(np.linalg.norm(central - tangent) / np.linalg.norm(tangent))
+    assert min(gaps) <= 1e-6, gaps
+    assert gaps[0] > 10 * min(gaps)  # the O(eps^2) branch is visible: the check can fail
+    # fd JVP of a phase step uses the same phase
+    forward = ShapeMap(straight_map.scene, jvp_method="fd", steps_per_period=4)
+    assert np.linalg.norm(forward.jvp(half, v, 1, start=2) - tangent) <= 1e-4 * np.linalg.norm(
+        tangent
+    )
+    with pytest.raises(ValueError, match="steps_per_period"):
+        ShapeMap(straight_map.scene, steps_per_period=0)
+
+
+def test_straight_fixed_point_with_shooting_inside_the_period(straight_map, rng):
+    """Four shooting points per period (T/4 apart), condensed Newton: the same straight
+    fixed point and multipliers as single shooting; one orbit point per period."""
+    quarter = ShapeMap(straight_map.scene, steps_per_period=4)
+    z0 = straight_z(straight_map)
+    n = straight_map.n_beads
+    z0[: n - 2] += 0.02 * rng.normal(size=n - 2)
+    guess = np.stack([z0] + [quarter.step(z0, k) for k in range(1, 4)])
+    res = periodic_orbit(quarter, guess, 1, tol=1e-9, floquet=3)
+    assert res.success, res.message
+    assert res.shooting_points.shape == (4, quarter.size)
+    assert res.orbit.shape == (1, quarter.size) and res.period == 1
+    assert np.abs(quarter.curvature(res.z_star)).max() * 1.28 < 1e-8
+    single = periodic_orbit(straight_map, res.z_star, 1, tol=1e-9, floquet=3)
+    assert np.allclose(np.abs(res.floquet), np.abs(single.floquet), atol=1e-6)
+    # the period-2 solve from the same points reduces to period 1 (cut segments)
+    double = periodic_orbit(quarter, np.concatenate([res.shooting_points] * 2), 2, floquet=2)
+    assert double.success and double.period == 1, double.message
+    assert np.allclose(np.abs(double.floquet), np.abs(single.floquet[:2]), atol=1e-6)
+
+
 def test_shape_map_is_pure_and_rotation_by_pi_is_a_symmetry(straight_map, rng):
     z = bent_z(straight_map, rng)
     first = straight_map.step(z)
@@ -503,6 +567,14 @@ def test_buckled_period2_orbit_n32():
     assert double.success, double.message
     assert double.shooting_points.shape == (2, fmap.size)
     assert same_orbit(res.orbit, double.orbit, tol=1e-6, difference=fmap.difference)
+    # four shooting points per period, condensed: the same orbit
+    quarter = ShapeMap(scene, steps_per_period=4)
+    guess = np.stack([quarter.step(res.orbit[k], j) for k in range(2) for j in range(4)])
+    guess += 1e-4 * rng.normal(size=guess.shape)
+    phased = periodic_orbit(quarter, guess, 2, floquet=2)
+    assert phased.success and phased.residual_norm <= 1e-9, phased.message
+    assert same_orbit(res.orbit, phased.orbit, tol=1e-6, difference=fmap.difference)
+    assert np.allclose(np.abs(phased.floquet), np.abs(res.floquet[:2]), atol=1e-4)
     attrs = scene_attrs(scene)
     ds = cycles_dataset([res, double], attrs)
     assert ds["curvature"].shape == (2, 2, 30)

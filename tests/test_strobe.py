@@ -13,6 +13,7 @@ from filsim.strobe import (
     curvature_sequence,
     flat_period_map,
     period_map,
+    phase_map,
     remove_rigid_motion,
     theta_sequence,
 )
@@ -93,6 +94,41 @@ def test_period_map_zero_and_bad_counts():
         period_map(scene, x0, 1.5)
     with pytest.raises(ValueError, match="positions0"):
         period_map(scene, x0[:-1])
+
+
+def test_phase_map_is_period_map_in_steps_of_a_period():
+    """m = 1: the period map bit for bit; m = 4: four quarter periods make one period
+    (to the integrator's tolerance: the step control restarts at every quarter only
+    through the landing points, as in a run with 4 samples per period)."""
+    scene = small_scene(**{"filament.mubar": 3.35e4})
+    x0 = initial_positions(scene)
+    assert np.array_equal(phase_map(scene, x0, 2), period_map(scene, x0, 2))
+    quarters = phase_map(scene, x0, 4, steps_per_period=4)
+    run = simulate(scene.replace({"record.periods": 1, "record.samples_per_period": 4}), x0)
+    assert np.array_equal(quarters, run.sample_positions[4])
+    # composition over the phase: 1 quarter from phase 0, then 3 from phase 1
+    first = phase_map(scene, x0, 1, steps_per_period=4, start=0)
+    rest = phase_map(scene, first, 3, steps_per_period=4, start=1)
+    scaled = np.abs(rest - quarters) / (TOL + TOL * np.abs(quarters))
+    assert scaled.max() < 5.0
+    # the phase matters (the flow is not autonomous), and only modulo m
+    other = phase_map(scene, first, 3, steps_per_period=4, start=2)
+    assert np.abs(other - rest).max() > 1e3 * TOL
+    assert np.array_equal(phase_map(scene, first, 3, steps_per_period=4, start=5), rest)
+
+
+def test_phase_map_bad_arguments():
+    scene = small_scene()
+    x0 = initial_positions(scene)
+    with pytest.raises(ValueError, match="steps_per_period"):
+        phase_map(scene, x0, 1, steps_per_period=0)
+    with pytest.raises(ValueError, match="n_steps"):
+        phase_map(scene, x0, -1)
+    with pytest.raises(TypeError):
+        phase_map(scene, x0, 1.5)
+    with pytest.raises(ValueError, match="shape"):
+        phase_map(scene, x0[:-1], 1)
+    assert np.array_equal(phase_map(scene, x0, 0, 3), x0)
 
 
 def test_flat_period_map():

@@ -115,6 +115,9 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "fig5c_msd",
     ):
         assert (project / "results" / "figures" / f"{name}.png").is_file()
+    drag_rows = (project / "results" / "tables" / "drag_comparison.csv").read_text().splitlines()
+    assert drag_rows[0].startswith("mubar,sigma,phase_local,")
+    assert len(drag_rows) == 1 + len(smoke_config()["drag_comparison"]["points"])
     shapes = sorted((project / "results" / "figures" / "shapes").rglob("*.png"))
     assert len(shapes) == 2
     for study in ("work_precision", "spatial", "stiffness"):
@@ -158,8 +161,13 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "phase_diagram_figure": 1,
         "drag_comparison": 1,
         "drag_comparison_figure": 1,
+        "drag_table": 1,
         "all": 1,
     }
+
+
+def smoke_config() -> dict:
+    return yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
 
 
 def _job_counts(proc) -> dict[str, int]:

@@ -214,7 +214,8 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     (recurrence distance in the map's unknowns), ``max_per_period`` (seeds
     per period), ``max_iter``, ``tol`` (relative residual), ``rtol`` (the
     integrator tolerance of the map, tighter than the runs'), ``jvp``
-    ('tangent' or 'fd'), ``floquet`` (multipliers per orbit).
+    ('tangent' or 'fd'), ``floquet`` (multipliers per orbit),
+    ``steps_per_period`` (shooting points per period, :class:`filsim.cycles.ShapeMap`).
     """
     import numpy as np
 
@@ -224,7 +225,11 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     run = read_run(run_path)
     rtol = float(params["rtol"])
     scene = scene_from_dataset(run).replace({"integrator.rtol": rtol, "integrator.atol": rtol})
-    fmap = ShapeMap(scene, jvp_method=params["jvp"])
+    fmap = ShapeMap(
+        scene,
+        jvp_method=params["jvp"],
+        steps_per_period=int(params.get("steps_per_period", 1)),
+    )
     positions = np.asarray(run["position"].values)[int(params["transient"]) :]
     states = fmap.states(positions)
     results, unique = find_cycles(

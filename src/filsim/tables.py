@@ -121,3 +121,53 @@ def write_table2(cycle_files, csv_path, tex_path) -> dict:
     lines += [r"\hline", r"\end{tabular}", ""]
     _atomic_text(tex_path, "\n".join(lines))
     return cells
+
+
+def write_drag_table(comparison_path, csv_path, tex_path) -> list[dict]:
+    """The local vs Rotne–Prager comparison as a table: one row per (mubar, sigma).
+
+    Columns: mubar, sigma, then per drag model its phase (with the period
+    when periodic) and the wall time per period [s]. Returns the rows.
+    """
+    from .io import read_dataset
+    from .phases import PHASES
+
+    ds = read_dataset(comparison_path)
+    drags = [str(d) for d in ds["drag"].values]
+
+    def verdict(code, period):
+        if code < 0:
+            return "failed"
+        name = PHASES[int(code)]
+        return f"{name}-{int(period)}" if name == "periodic" else name
+
+    rows = []
+    for j in range(ds.sizes["point"]):
+        row = {"mubar": float(ds["mubar"].values[j]), "sigma": float(ds["sigma"].values[j])}
+        for i, drag in enumerate(drags):
+            row[f"phase_{drag}"] = verdict(
+                int(ds["phase_code"].values[i, j]), int(ds["period"].values[i, j])
+            )
+            row[f"wall_per_period_s_{drag}"] = float(ds["wall_time_per_period"].values[i, j])
+        rows.append(row)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["mubar", "sigma"])
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in row.items()})
+    _atomic_text(csv_path, buf.getvalue())
+    n_beads = ds.attrs.get("spec.n_beads", "")
+    lines = [
+        f"% phases with local and Rotne-Prager drag, N = {n_beads}",
+        r"\begin{tabular}{cc" + "c" * len(drags) + "}",
+        r"\hline",
+        r"$\bar\mu$ & $\sigma$ & " + " & ".join(d.replace("_", "--") for d in drags) + r" \\",
+        r"\hline",
+    ]
+    for row in rows:
+        mant, expo = f"{row['mubar']:.2e}".split("e")
+        phases_ = " & ".join(row[f"phase_{d}"].replace("_", " ") for d in drags)
+        lines.append(f"${mant}\\times10^{{{int(expo)}}}$ & {row['sigma']:g} & {phases_}" + r" \\")
+    lines += [r"\hline", r"\end{tabular}", ""]
+    _atomic_text(tex_path, "\n".join(lines))
+    return rows

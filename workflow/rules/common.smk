@@ -66,7 +66,7 @@ def get_final_output():
     )
     tables = expand(
         "results/tables/{name}.{ext}",
-        name=["table1_parameters", "table2_cycles"],
+        name=["table1_parameters", "table2_cycles", "drag_comparison"],
         ext=["csv", "tex"],
     )
     tracers = expand(

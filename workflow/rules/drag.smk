@@ -44,3 +44,21 @@ rule drag_comparison_figure:
         figure="drag_comparison",
     script:
         "../scripts/figure.py"
+
+
+rule drag_table:
+    input:
+        "results/drag_comparison.nc",
+    output:
+        csv="results/tables/drag_comparison.csv",
+        tex="results/tables/drag_comparison.tex",
+    log:
+        "results/logs/drag_table.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/drag_table.py"

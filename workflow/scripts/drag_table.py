@@ -1,0 +1,12 @@
+"""Snakemake adapter: the local vs Rotne-Prager comparison as CSV and LaTeX."""
+
+from filsim.pipeline import logged
+from filsim.tables import write_drag_table
+
+
+def main(inputs, output, log):
+    with logged(log):
+        write_drag_table(inputs[0], output.csv, output.tex)
+
+
+main(snakemake.input, snakemake.output, snakemake.log[0])

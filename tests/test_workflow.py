@@ -89,6 +89,53 @@ def test_code_style(tool):
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
+@pytest.mark.slow
+def test_smoke_workflow_through_a_real_slurm_cluster(tmp_path):
+    """The smoke workflow, submitted with the SLURM profile to a single-node cluster
+    started here (slurm-wlm): every job goes through sbatch, and the outputs are
+    those of a local run."""
+    from slurm_cluster import available, single_node_cluster
+
+    reason = available()
+    if reason:
+        pytest.skip(f"no SLURM cluster can be started: {reason}")
+    project = _copy_project(tmp_path / "project")
+    with single_node_cluster(tmp_path / "slurm") as env:
+        args = [
+            "--profile",
+            "workflow/profiles/slurm",
+            "--configfile",
+            "config/smoke.yaml",
+            "--slurm-no-account",
+            "--slurm-status-command",
+            "squeue",
+            "--slurm-init-seconds-before-status-checks",
+            "5",
+            "--default-resources",
+            "slurm_partition=debug",
+            "runtime=30",
+            "mem_mb=1000",
+            "cpus_per_task=1",
+            "--jobs",
+            "4",
+        ]
+        proc = subprocess.run(
+            SNAKEMAKE + args, cwd=project, capture_output=True, text=True, env=env, timeout=3000
+        )
+        assert proc.returncode == 0, proc.stdout[-5000:] + proc.stderr[-5000:]
+        queue = subprocess.run(
+            ["squeue", "-h", "-t", "all", "-o", "%j %T"], env=env, capture_output=True, text=True
+        ).stdout.split("\n")
+    completed = [line for line in queue if line.strip().endswith("COMPLETED")]
+    jobs = _job_counts(_run(["-n", "-F", "--configfile", "config/smoke.yaml"], project))
+    # every job but the local target rule ran on the cluster
+    assert len(completed) == sum(jobs.values()) - jobs["all"]
+    assert (project / "results" / "tables" / "table2_cycles.csv").is_file()
+    assert (project / "results" / "figures" / "fig2a_phase_diagram.png").is_file()
+    dry = _run(["-n", "--configfile", "config/smoke.yaml"], project)
+    assert "Nothing to be done" in dry.stdout + dry.stderr
+
+
 def test_smoke_workflow_end_to_end(tmp_path):
     project = _copy_project(tmp_path)
     _run(["--cores", "2", "--configfile", "config/smoke.yaml"], project)

@@ -75,14 +75,27 @@ def run_shapes_figure(ds: xr.Dataset, max_shapes: int = 6):
 def work_precision_figure(ds: xr.Dataset):
     """Error at T/2 against wall time per period, one panel per case, one line per method."""
     cases = list(ds["case"].values)
-    fig, axes = plt.subplots(1, len(cases), figsize=(4.6 * len(cases), 4.2), squeeze=False)
+    ncols = min(4, len(cases))
+    nrows = -(-len(cases) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.6 * ncols, 4.2 * nrows), squeeze=False)
+    for ax in axes.ravel()[len(cases) :]:
+        ax.set_visible(False)
     markers = "os^vD<>p*h"
-    for ci, ax in enumerate(axes[0]):
+    for ci, ax in enumerate(axes.ravel()[: len(cases)]):
         sub = ds.isel(case=ci)
         for k, method in enumerate(ds["method"].values):
             # positional: string coordinates read back from NetCDF need not be indexes
             row = sub.isel(method=k)
             ok = np.isfinite(row["error_half"].values) & np.isfinite(row["wall_time"].values)
+            probed = float(row["probed_wall_time"]) if "probed_wall_time" in row else np.nan
+            if not ok.any() and np.isfinite(probed):
+                # skipped by the time budget: its probed cost, as a line
+                ax.axvline(probed, color=f"C{k % 10}", ls="--", lw=1.0)
+                ax.text(
+                    probed, 0.97, f" {method}\n (probed)", transform=ax.get_xaxis_transform(),
+                    va="top", ha="right", fontsize=7, color=f"C{k % 10}",
+                )  # fmt: skip
+                continue
             if not ok.any():
                 continue
             ax.loglog(
@@ -110,7 +123,7 @@ def work_precision_figure(ds: xr.Dataset):
         ax.grid(True, which="both", alpha=0.3)
     # one legend for all panels: a method skipped in one case still appears
     handles, labels = {}, []
-    for ax in axes[0]:
+    for ax in axes.ravel():
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             if label not in handles:
                 handles[label] = handle

@@ -20,6 +20,9 @@ from pathlib import Path
 
 BINARIES = ("munged", "slurmctld", "slurmd", "sinfo", "sbatch", "squeue")
 MUNGE_KEY = Path("/etc/munge/munge.key")
+# srun inside a batch job reads the compiled-in path (SLURM_CONF is not passed on),
+# so the generated file is linked there for the cluster's lifetime
+SYSTEM_CONF = Path("/etc/slurm/slurm.conf")
 
 
 def available() -> str | None:
@@ -31,6 +34,8 @@ def available() -> str | None:
         return "needs root (slurmd)"
     if not MUNGE_KEY.is_file():
         return f"no munge key at {MUNGE_KEY}"
+    if SYSTEM_CONF.exists() or SYSTEM_CONF.is_symlink():
+        return f"{SYSTEM_CONF} exists (a real cluster's configuration is not touched)"
     return None
 
 
@@ -78,6 +83,8 @@ def single_node_cluster(root: Path, memory_mb: int = 8000):
     conf.write_text(_conf(root, host, os.cpu_count() or 1, memory_mb))
     env = dict(os.environ, SLURM_CONF=str(conf))
     procs = []
+    SYSTEM_CONF.parent.mkdir(parents=True, exist_ok=True)
+    SYSTEM_CONF.symlink_to(conf)
     try:
         subprocess.run(
             [
@@ -113,6 +120,7 @@ def single_node_cluster(root: Path, memory_mb: int = 8000):
                 proc.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 proc.kill()
+        SYSTEM_CONF.unlink(missing_ok=True)
         pid_file = root / "munged.pid"
         if pid_file.is_file():
             try:

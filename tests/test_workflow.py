@@ -99,6 +99,7 @@ def test_smoke_workflow_through_a_real_slurm_cluster(tmp_path):
     reason = available()
     if reason:
         pytest.skip(f"no SLURM cluster can be started: {reason}")
+    (tmp_path / "project").mkdir()
     project = _copy_project(tmp_path / "project")
     with single_node_cluster(tmp_path / "slurm") as env:
         args = [

@@ -136,6 +136,9 @@ cycles:
     steps_per_period: 4   # shooting points per period (T/4 apart): one period amplifies
                           # perturbations by up to 1e9 at large mubar, and so the integrator's
                           # error; a quarter period by roughly its 4th root
+    coarse_rtol: 1.0e-8   # map tolerance until |F|/|X| <= coarse_tol (6x fewer steps than 1e-10;
+                          # its own error, rtol x amplification, is ~1e-3 relative at large mubar)
+    coarse_tol: 1.0e-3
   orbit_point:            # fig. 3A-B
     sigma: 1.0
     mubar: 1.67e+6

@@ -177,6 +177,23 @@ def test_condensed_and_block_shooting_agree_logistic():
         assert np.abs(roots - x).min() < 1e-10  # the polynomial roots are good to ~1e-11
 
 
+def test_coarse_map_then_accurate_map():
+    """A slightly wrong map (r off by 1e-4, like a looser integrator tolerance) takes
+    Newton near the 3-cycle; the accurate map finishes on its own orbit."""
+    coarse = IteratedMap(lambda x: (R_LOGISTIC + 1e-4) * x * (1.0 - x))
+    exact = periodic_orbit(logistic_map(), np.array([0.5]), 3, tol=1e-14)
+    res = periodic_orbit(
+        logistic_map(), np.array([0.5]), 3, tol=1e-14, coarse_map=coarse, coarse_tol=1e-3
+    )
+    assert res.success, res.message
+    assert same_orbit(res.orbit, exact.orbit, tol=1e-12)
+    assert len(res.history) > len(exact.history) - 2  # both stages are in the history
+    # a coarse map that fails everywhere still leaves the accurate stage its iterations
+    broken = IteratedMap(lambda x: x + 1.0)
+    res = periodic_orbit(logistic_map(), np.array([0.5]), 3, tol=1e-14, coarse_map=broken)
+    assert res.success, res.message
+
+
 def test_hookstep_rescues_overshooting_newton():
     """F = arctan: plain Newton diverges from |x0| > 1.39, the trust region does not."""
     res = newton_krylov_hookstep(

@@ -650,6 +650,11 @@ class ShapeMap:
                 f"the scene has {self.scene.integrator.method!r}; use jvp_method='fd'"
             )
 
+    def with_rtol(self, rtol: float) -> ShapeMap:
+        """The same map integrated with ``rtol = atol = rtol``."""
+        scene = self.scene.replace({"integrator.rtol": rtol, "integrator.atol": rtol})
+        return ShapeMap(scene, self.jvp_method, self.steps_per_period)
+
     # ---- layout ------------------------------------------------------
     @property
     def n_beads(self) -> int:
@@ -1038,6 +1043,8 @@ def periodic_orbit(
     seed_index: int = -1,
     condense: bool = True,
     callback: Callable[[dict], None] | None = None,
+    coarse_map=None,
+    coarse_tol: float = 1e-3,
 ) -> CycleResult:
     """Find a period-``period`` orbit of ``fmap`` near ``x0`` and post-process it.
 
@@ -1073,6 +1080,13 @@ def periodic_orbit(
         than by GMRES on the whole block-cyclic system.
     callback
         Passed to :func:`newton_krylov_hookstep` (called at every trial step).
+    coarse_map, coarse_tol
+        Optional cheaper version of ``fmap`` (the same map integrated at a
+        looser tolerance, :meth:`ShapeMap.with_rtol`): Newton runs on it
+        until ``|F|/|X| <= coarse_tol`` (or all but 3 of the iterations are
+        used), then on ``fmap`` from there; ``max_iter`` counts both. Far from the orbit
+        the map's accuracy is wasted, and a 100x looser tolerance costs about
+        3x less with a fourth-order method.
 
     Returns
     -------
@@ -1105,31 +1119,45 @@ def periodic_orbit(
     else:
         raise ValueError(f"`x0` must be (n,) or (m, n), got shape {guess.shape}")
     size = pts.shape[1]
-    residual, jvp = _shooting_functions(fmap, segments, size)
-    linear_model = _condensed_shooting(fmap, segments, size) if condense and m > 1 else None
-    res = newton_krylov_hookstep(
-        residual,
-        pts.ravel(),
-        jvp=jvp,
-        linear_model=linear_model,
-        callback=callback,
-        tol=tol,
-        max_iter=max_iter,
-        max_krylov=max_krylov,
-        krylov_tol=krylov_tol,
-        trust_radius=trust_radius,
-        fd_noise=fmap.fd_noise,
-    )
+
+    def solve(the_map, x_start, the_tol, iterations, radius):
+        residual, jvp = _shooting_functions(the_map, segments, size)
+        linear_model = _condensed_shooting(the_map, segments, size) if condense and m > 1 else None
+        return newton_krylov_hookstep(
+            residual,
+            x_start,
+            jvp=jvp,
+            linear_model=linear_model,
+            callback=callback,
+            tol=the_tol,
+            max_iter=iterations,
+            max_krylov=max_krylov,
+            krylov_tol=krylov_tol,
+            trust_radius=radius,
+            fd_noise=the_map.fd_noise,
+        )
+
+    x_start, stages = pts.ravel(), []
+    if coarse_map is not None:
+        # the cheap map takes the iterate into the basin; the accurate one finishes
+        first = solve(coarse_map, x_start, coarse_tol, max(max_iter - 3, 1), trust_radius)
+        stages.append(first)
+        if first.relative_residual < 1.0 and np.all(np.isfinite(first.x)):
+            x_start = first.x
+    used = sum(r.n_iter for r in stages)
+    res = solve(fmap, x_start, tol, max(max_iter - used, 1), trust_radius)
+    stages.append(res)
     shoot = res.x.reshape(m, size)
+    history = tuple(h for r in stages for h in r.history)
     common = dict(
         residual_norm=res.relative_residual,
-        n_iter=res.n_iter,
+        n_iter=sum(r.n_iter for r in stages),
         seed_index=int(seed_index),
         solved_period=p,
         shooting_points=np.stack([fmap.normalize(z) for z in shoot]),
-        n_residual=res.n_residual,
-        n_jvp=res.n_jvp,
-        history=res.history,
+        n_residual=sum(r.n_residual for r in stages),
+        n_jvp=sum(r.n_jvp for r in stages),
+        history=history,
     )
     if not res.success:
         return CycleResult(

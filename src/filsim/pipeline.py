@@ -215,7 +215,9 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     per period), ``max_iter``, ``tol`` (relative residual), ``rtol`` (the
     integrator tolerance of the map, tighter than the runs'), ``jvp``
     ('tangent' or 'fd'), ``floquet`` (multipliers per orbit),
-    ``steps_per_period`` (shooting points per period, :class:`filsim.cycles.ShapeMap`).
+    ``steps_per_period`` (shooting points per period, :class:`filsim.cycles.ShapeMap`),
+    ``coarse_rtol``/``coarse_tol`` (a looser map tolerance used until the
+    residual reaches ``coarse_tol``; None: none).
     """
     import numpy as np
 
@@ -230,6 +232,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         jvp_method=params["jvp"],
         steps_per_period=int(params.get("steps_per_period", 1)),
     )
+    coarse = params.get("coarse_rtol")
     positions = np.asarray(run["position"].values)[int(params["transient"]) :]
     states = fmap.states(positions)
     results, unique = find_cycles(
@@ -241,6 +244,8 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         tol=float(params["tol"]),
         floquet=int(params["floquet"]),
         max_iter=int(params["max_iter"]),
+        coarse_map=fmap.with_rtol(float(coarse)) if coarse else None,
+        coarse_tol=float(params.get("coarse_tol", 1e-3)),
     )
     attrs = scene_attrs(scene)
     attrs.update({f"cycles.param.{k}": v for k, v in params.items()})

@@ -126,6 +126,8 @@ cycles:
     p_max: 3              # longest period searched (the paper went to ~130; cost grows with p)
     threshold: 0.5        # recurrence distance |z_{n+p} - z_n| accepted as a seed (z: angles, l/a)
     max_per_period: 1     # seeds tried per period
+    divisor_margin: 3.0   # skip a period-p seed that is within 3x as close to recurring after a
+                          # divisor of p (it would converge to that shorter orbit again)
     max_iter: 15          # Newton-Krylov-hookstep iterations per seed
     tol: 1.0e-9           # relative residual |P^p(z) - z| / |z| accepted as converged
     rtol: 1.0e-10         # integrator tolerance of the map (rtol = atol), tighter than the runs'

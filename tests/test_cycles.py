@@ -598,3 +598,18 @@ def test_buckled_period2_orbit_n32():
     assert np.allclose(
         ds["curvature"].values[0, 0], shape.curvature(fmap.to_positions(res.orbit[0]), 1.28 / 31)
     )
+
+
+def test_recurrence_seeds_skip_recurrences_of_a_divisor():
+    """Near a fixed point every period recurs; with a divisor margin the period-2 and
+    period-4 seeds taken there are dropped while a genuine 2-cycle's seeds are kept."""
+    fixed = np.zeros((6, 1))
+    two = np.array([[1.0], [2.0]] * 4) + 1e-3 * np.arange(8)[:, None]
+    states = np.concatenate([fixed + 1e-6 * np.arange(6)[:, None], two])
+    plain = recurrence_seeds(states, 4, threshold=0.1)
+    kept = recurrence_seeds(states, 4, threshold=0.1, divisor_margin=3.0)
+    assert {s.period for s in plain} == {1, 2, 3, 4}
+    assert all(s.index >= 6 for s in kept if s.period == 2)
+    assert any(s.period == 2 for s in kept)
+    assert all(s.period != 4 for s in kept)  # the 2-cycle recurs after 2 as well
+    assert [s for s in kept if s.period == 1] == [s for s in plain if s.period == 1]

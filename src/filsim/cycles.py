@@ -1291,7 +1291,12 @@ class Seed:
 
 
 def recurrence_seeds(
-    states, p_max: int, threshold: float, difference=None, max_per_period: int | None = None
+    states,
+    p_max: int,
+    threshold: float,
+    difference=None,
+    max_per_period: int | None = None,
+    divisor_margin: float = 0.0,
 ) -> list[Seed]:
     """Near recurrences of a trajectory ``states`` (M, n) as seeds for ``p = 1..p_max``.
 
@@ -1301,18 +1306,28 @@ def recurrence_seeds(
     compare with their one neighbour) and below ``threshold`` (absolute, in
     the norm of the states). Sorted by period, then distance; at most
     ``max_per_period`` per period.
+
+    ``divisor_margin > 0`` drops a period-``p`` seed whose state is nearly a
+    recurrence of a proper divisor ``q`` of ``p`` too (``|x_{n+q} - x_n| <=
+    divisor_margin d_n``): near a period-1 orbit every ``p`` recurs, and such
+    seeds converge to that orbit again rather than to a new period-``p`` one.
     """
     x = np.atleast_2d(np.asarray(states, dtype=np.float64))
     diff = difference or (lambda u, v: u - v)
     seeds: list[Seed] = []
+    dist: dict[int, np.ndarray] = {}
     for p in range(1, int(p_max) + 1):
         if x.shape[0] <= p:
             break
         d = np.linalg.norm(diff(x[p:], x[:-p]), axis=1)
+        dist[p] = d
+        divisors = [q for q in range(1, p) if p % q == 0] if divisor_margin > 0 else []
         found = []
         for i, di in enumerate(d):
             left = d[i - 1] if i > 0 else math.inf
             right = d[i + 1] if i + 1 < d.size else math.inf
+            if any(dist[q][i] <= divisor_margin * di for q in divisors):
+                continue
             if di < threshold and di <= left and di <= right:
                 found.append(Seed(p, i, float(di)))
         found.sort(key=lambda s: s.distance)
@@ -1340,6 +1355,7 @@ def find_cycles(
     *,
     max_segment: int = 4,
     max_per_period: int | None = 3,
+    divisor_margin: float = 0.0,
     tol: float = 1e-9,
     floquet: int = 10,
     dedupe_tol: float = 1e-6,
@@ -1363,7 +1379,8 @@ def find_cycles(
     x = np.atleast_2d(np.asarray(states, dtype=np.float64))
     results = []
     s = _steps_per_period(fmap)
-    for seed in recurrence_seeds(x, p_max, threshold, fmap.difference, max_per_period):
+    seeds = recurrence_seeds(x, p_max, threshold, fmap.difference, max_per_period, divisor_margin)
+    for seed in seeds:
         if s == 1:
             m = math.ceil(seed.period / max_segment)
             segments = segment_lengths(seed.period, m)

@@ -217,7 +217,8 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     ('tangent' or 'fd'), ``floquet`` (multipliers per orbit),
     ``steps_per_period`` (shooting points per period, :class:`filsim.cycles.ShapeMap`),
     ``coarse_rtol``/``coarse_tol`` (a looser map tolerance used until the
-    residual reaches ``coarse_tol``; None: none).
+    residual reaches ``coarse_tol``; None: none), ``divisor_margin``
+    (:func:`filsim.cycles.recurrence_seeds`).
     """
     import numpy as np
 
@@ -241,6 +242,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         int(params["p_max"]),
         float(params["threshold"]),
         max_per_period=int(params["max_per_period"]),
+        divisor_margin=float(params.get("divisor_margin", 0.0)),
         tol=float(params["tol"]),
         floquet=int(params["floquet"]),
         max_iter=int(params["max_iter"]),

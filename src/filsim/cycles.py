@@ -1360,6 +1360,7 @@ def find_cycles(
     floquet: int = 10,
     dedupe_tol: float = 1e-6,
     identify_symmetric: bool = True,
+    progress: Callable[[str], None] | None = None,
     **solver,
 ) -> tuple[list[CycleResult], list[CycleResult]]:
     """Search a stroboscopic trajectory for periodic orbits.
@@ -1374,13 +1375,18 @@ def find_cycles(
     their ``seed_index``) and the distinct converged orbits
     (:func:`deduplicate`, identifying symmetric copies when
     ``identify_symmetric`` and the map has ``symmetry_shifts``), sorted in
-    Sharkovskii's order of their periods.
+    Sharkovskii's order of their periods. ``progress`` receives one line
+    per seed (before and after its solve).
     """
     x = np.atleast_2d(np.asarray(states, dtype=np.float64))
     results = []
     s = _steps_per_period(fmap)
     seeds = recurrence_seeds(x, p_max, threshold, fmap.difference, max_per_period, divisor_margin)
-    for seed in seeds:
+    say = progress or (lambda line: None)
+    say(f"{len(seeds)} seeds: " + ", ".join(f"p={s.period}@{s.index}" for s in seeds))
+    for k, seed in enumerate(seeds):
+        say(f"[{k + 1}/{len(seeds)}] period {seed.period} from strobe {seed.index} "
+            f"(recurrence distance {seed.distance:.3g})")  # fmt: skip
         if s == 1:
             m = math.ceil(seed.period / max_segment)
             segments = segment_lengths(seed.period, m)
@@ -1398,6 +1404,12 @@ def find_cycles(
             periodic_orbit(
                 fmap, guess, seed.period, tol=tol, floquet=floquet, seed_index=seed.index, **solver
             )
+        )
+        r = results[-1]
+        outcome = f"period {r.period}" if r.success else "failed"
+        say(
+            f"    -> {outcome}: residual {r.residual_norm:.3g}, {r.n_iter} iterations, "
+            f"{r.wall_time_s:.1f} s; {r.message}"
         )
     shifts = getattr(fmap, "symmetry_shifts", ()) if identify_symmetric else ()
     unique = deduplicate(results, dedupe_tol, fmap.difference, shifts)

@@ -248,6 +248,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         max_iter=int(params["max_iter"]),
         coarse_map=fmap.with_rtol(float(coarse)) if coarse else None,
         coarse_tol=float(params.get("coarse_tol", 1e-3)),
+        progress=lambda line: print(line, flush=True),
     )
     attrs = scene_attrs(scene)
     attrs.update({f"cycles.param.{k}": v for k, v in params.items()})

@@ -135,6 +135,7 @@ cycles:
                           # map) or fd (cheaper, but its O(eps) error stalls Newton on the
                           # strongly nonlinear buckled segments at N = 256)
     floquet: 6            # leading Floquet multipliers per orbit
+    floquet_tol: 1.0e-6   # their relative accuracy (ARPACK; each product integrates the orbit)
     steps_per_period: 4   # shooting points per period (T/4 apart): one period amplifies
                           # perturbations by up to 1e9 at large mubar, and so the integrator's
                           # error; a quarter period by roughly its 4th root

@@ -992,7 +992,13 @@ def minimal_period(points, tol: float = 1e-6, difference=None) -> int:
 
 
 def floquet_multipliers(
-    fmap, shooting_points, segments, n_eig: int = 10, dense_max: int = 20
+    fmap,
+    shooting_points,
+    segments,
+    n_eig: int = 10,
+    dense_max: int = 20,
+    tol: float = 1e-10,
+    max_restarts: int | None = None,
 ) -> np.ndarray:
     """Leading eigenvalues of ``DP^p`` at the orbit, by decreasing modulus.
 
@@ -1000,9 +1006,12 @@ def floquet_multipliers(
     at its own shooting point). Dense eigenvalues (all ``n``) when ``n <=
     dense_max`` or ``n_eig >= n - 1``; otherwise ``n_eig`` of them by
     implicitly restarted Arnoldi (``scipy.sparse.linalg.eigs``) on the
-    Jacobian-vector products (tangent equations or finite differences).
+    Jacobian-vector products (tangent equations or finite differences),
+    to ARPACK's relative tolerance ``tol``. Each product integrates the
+    whole orbit, so ``max_restarts`` bounds the work; when it runs out, the
+    multipliers converged so far are returned (possibly fewer than ``n_eig``).
     """
-    from scipy.sparse.linalg import LinearOperator, eigs
+    from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
 
     pts = np.atleast_2d(np.asarray(shooting_points, dtype=np.float64))
     size = pts.shape[1]
@@ -1022,7 +1031,19 @@ def floquet_multipliers(
         op = LinearOperator(
             (size, size), matvec=lambda v: matvec(np.real(v)).ravel(), dtype=np.float64
         )
-        vals = eigs(op, k=n_eig, which="LM", return_eigenvectors=False, tol=1e-10)
+        ncv = min(size, max(2 * n_eig + 1, 20))
+        try:
+            vals = eigs(
+                op,
+                k=n_eig,
+                which="LM",
+                return_eigenvectors=False,
+                tol=tol,
+                ncv=ncv,
+                maxiter=max_restarts,
+            )
+        except ArpackNoConvergence as err:
+            vals = np.asarray(err.eigenvalues)
     order = np.argsort(-np.abs(vals), kind="stable")
     return np.asarray(vals[order], dtype=np.complex128)[: max(n_eig, 0) if n_eig else None]
 
@@ -1045,6 +1066,7 @@ def periodic_orbit(
     callback: Callable[[dict], None] | None = None,
     coarse_map=None,
     coarse_tol: float = 1e-3,
+    floquet_tol: float = 1e-10,
 ) -> CycleResult:
     """Find a period-``period`` orbit of ``fmap`` near ``x0`` and post-process it.
 
@@ -1067,8 +1089,9 @@ def periodic_orbit(
         Relative residual ``|F|/|X|`` to reach.
     max_iter, max_krylov, krylov_tol, trust_radius
         See :func:`newton_krylov_hookstep`.
-    floquet
-        Number of Floquet multipliers to compute (0: none).
+    floquet, floquet_tol
+        Number of Floquet multipliers to compute (0: none), and ARPACK's
+        relative tolerance for them (at most 10 restarts).
     min_period_tol
         Tolerance of :func:`minimal_period`.
     seed_index
@@ -1188,7 +1211,9 @@ def periodic_orbit(
         else:
             shoot_d, segs = shoot, segments
         mult = (
-            floquet_multipliers(fmap, shoot_d, segs, n_eig=floquet)
+            floquet_multipliers(
+                fmap, shoot_d, segs, n_eig=floquet, tol=floquet_tol, max_restarts=10
+            )
             if floquet
             else np.empty(0, dtype=np.complex128)
         )

@@ -245,6 +245,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         divisor_margin=float(params.get("divisor_margin", 0.0)),
         tol=float(params["tol"]),
         floquet=int(params["floquet"]),
+        floquet_tol=float(params.get("floquet_tol", 1e-6)),
         max_iter=int(params["max_iter"]),
         coarse_map=fmap.with_rtol(float(coarse)) if coarse else None,
         coarse_tol=float(params.get("coarse_tol", 1e-3)),

@@ -101,6 +101,7 @@ properties:
           rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-10}
           jvp: {type: string, enum: [fd, tangent], default: fd}
           floquet: {type: integer, minimum: 0, default: 6}
+          floquet_tol: {type: number, exclusiveMinimum: 0, default: 1.0e-6}
           steps_per_period: {type: integer, minimum: 1, default: 1}
           coarse_rtol: {type: [number, "null"], exclusiveMinimum: 0, default: null}
           coarse_tol: {type: number, exclusiveMinimum: 0, default: 1.0e-3}

@@ -333,6 +333,11 @@ def test_find_cycles_on_logistic_trajectory():
     assert {r.solved_period for r in results} == {3, 6}
     assert all(r.success for r in results)
     assert len(unique) == 1 and unique[0].period == 3
+    # the duplicates reuse the first solve's multipliers instead of computing them
+    reused = [r for r in results if "multipliers reused" in r.message]
+    assert len(reused) == len(results) - 1
+    for r in reused:
+        assert np.allclose(r.floquet, results[0].floquet)
 
 
 def test_cycles_dataset_round_trip(tmp_path):

@@ -1067,6 +1067,7 @@ def periodic_orbit(
     coarse_map=None,
     coarse_tol: float = 1e-3,
     floquet_tol: float = 1e-10,
+    known_floquet: Callable | None = None,
 ) -> CycleResult:
     """Find a period-``period`` orbit of ``fmap`` near ``x0`` and post-process it.
 
@@ -1092,6 +1093,10 @@ def periodic_orbit(
     floquet, floquet_tol
         Number of Floquet multipliers to compute (0: none), and ARPACK's
         relative tolerance for them (at most 10 restarts).
+    known_floquet
+        ``known_floquet(orbit, period)`` returns the multipliers of an orbit
+        already found that equals this one, or None; they are then reused
+        instead of computed again (the search uses it for duplicates).
     min_period_tol
         Tolerance of :func:`minimal_period`.
     seed_index
@@ -1210,13 +1215,16 @@ def periodic_orbit(
             segs = [int(min(q, end - o)) for q, o in kept]
         else:
             shoot_d, segs = shoot, segments
-        mult = (
-            floquet_multipliers(
+        known = known_floquet(orbit, int(d)) if known_floquet is not None else None
+        if known is not None:
+            mult = np.asarray(known, dtype=np.complex128)
+            message += "; an orbit found before (its multipliers reused)"
+        elif floquet:
+            mult = floquet_multipliers(
                 fmap, shoot_d, segs, n_eig=floquet, tol=floquet_tol, max_restarts=10
             )
-            if floquet
-            else np.empty(0, dtype=np.complex128)
-        )
+        else:
+            mult = np.empty(0, dtype=np.complex128)
     except MAP_ERRORS as err:
         return CycleResult(
             z_star=fmap.normalize(shoot[0]),
@@ -1408,6 +1416,18 @@ def find_cycles(
     s = _steps_per_period(fmap)
     seeds = recurrence_seeds(x, p_max, threshold, fmap.difference, max_per_period, divisor_margin)
     say = progress or (lambda line: None)
+    shifts = getattr(fmap, "symmetry_shifts", ()) if identify_symmetric else ()
+
+    def known_floquet(orbit, period):
+        for r in results:
+            if (
+                r.success
+                and r.period == period
+                and same_orbit(r.orbit, orbit, dedupe_tol, fmap.difference, shifts)
+            ):
+                return r.floquet
+        return None
+
     say(f"{len(seeds)} seeds: " + ", ".join(f"p={s.period}@{s.index}" for s in seeds))
     for k, seed in enumerate(seeds):
         say(f"[{k + 1}/{len(seeds)}] period {seed.period} from strobe {seed.index} "
@@ -1427,7 +1447,14 @@ def find_cycles(
                 continue
         results.append(
             periodic_orbit(
-                fmap, guess, seed.period, tol=tol, floquet=floquet, seed_index=seed.index, **solver
+                fmap,
+                guess,
+                seed.period,
+                tol=tol,
+                floquet=floquet,
+                seed_index=seed.index,
+                known_floquet=known_floquet,
+                **solver,
             )
         )
         r = results[-1]
@@ -1436,7 +1463,6 @@ def find_cycles(
             f"    -> {outcome}: residual {r.residual_norm:.3g}, {r.n_iter} iterations, "
             f"{r.wall_time_s:.1f} s; {r.message}"
         )
-    shifts = getattr(fmap, "symmetry_shifts", ()) if identify_symmetric else ()
     unique = deduplicate(results, dedupe_tol, fmap.difference, shifts)
     unique.sort(key=lambda r: sharkovskii_key(r.period))
     return results, unique

@@ -142,9 +142,11 @@ cycles:
     coarse_rtol: 1.0e-8   # map tolerance until |F|/|X| <= coarse_tol (6x fewer steps than 1e-10;
                           # its own error, rtol x amplification, is ~1e-3 relative at large mubar)
     coarse_tol: 1.0e-3
-  orbit_point:            # fig. 3A-B
-    sigma: 1.0
-    mubar: 1.67e+6
+  orbit_point:            # fig. 3A-B. The paper draws a period-3 orbit at sigma 1, mubar 1.67e6;
+    sigma: 0.75           # at N = 256 every period-3 solve there that converged (5 seeds) landed
+    mubar: 3.35e+5        # on a buckled period-1 orbit (multiplier 1.016), while here a stable
+                          # period-3 orbit converges to 2e-11 (multipliers 0.955, 0.861, ...),
+                          # the one fig. 3C shows in Theta
 
 # Local vs non-local (Rotne-Prager) drag at a few points (the paper's comparison).
 drag_comparison:

@@ -136,6 +136,9 @@ cycles:
                           # strongly nonlinear buckled segments at N = 256)
     floquet: 6            # leading Floquet multipliers per orbit
     floquet_tol: 1.0e-6   # their relative accuracy (ARPACK; each product integrates the orbit)
+    first_iter: 5         # iterations with shooting points at period ends only, before the
+                          # points inside the period (converges orbits that are not strongly
+                          # unstable, where the inner points make the linear model poor)
     steps_per_period: 4   # shooting points per period (T/4 apart): one period amplifies
                           # perturbations by up to 1e9 at large mubar, and so the integrator's
                           # error; a quarter period by roughly its 4th root

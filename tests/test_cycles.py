@@ -618,3 +618,28 @@ def test_recurrence_seeds_skip_recurrences_of_a_divisor():
     assert any(s.period == 2 for s in kept)
     assert all(s.period != 4 for s in kept)  # the 2-cycle recurs after 2 as well
     assert [s for s in kept if s.period == 1] == [s for s in plain if s.period == 1]
+
+
+def test_find_cycles_with_points_inside_the_period(straight_map, rng):
+    """With 4 map steps per period the search first shoots at period ends (the
+    straight fixed point converges there), and with first_iter = 0 it goes straight to
+    the 4 points per period; both find the same straight period-1 orbit."""
+    quarter = ShapeMap(straight_map.scene, steps_per_period=4)
+    z = straight_z(straight_map)
+    n = straight_map.n_beads
+    z[: n - 2] += 0.01 * rng.normal(size=n - 2)
+    states = [z]
+    for _ in range(6):
+        states.append(straight_map.step(states[-1]))
+    lines = []
+    results, unique = find_cycles(
+        quarter, np.array(states), 1, 1.0, floquet=2, progress=lines.append, max_iter=10
+    )
+    assert len(unique) == 1 and unique[0].period == 1
+    assert unique[0].shooting_points.shape == (1, quarter.size)  # period ends only
+    assert any("period-end shooting" in line for line in lines)
+    inner, unique_inner = find_cycles(
+        quarter, np.array(states), 1, 1.0, floquet=2, first_iter=0, max_iter=10
+    )
+    assert inner[0].success and inner[0].shooting_points.shape == (4, quarter.size)
+    assert same_orbit(unique[0].orbit, unique_inner[0].orbit, 1e-6, quarter.difference)

@@ -655,6 +655,10 @@ class ShapeMap:
         scene = self.scene.replace({"integrator.rtol": rtol, "integrator.atol": rtol})
         return ShapeMap(scene, self.jvp_method, self.steps_per_period)
 
+    def with_steps_per_period(self, steps: int) -> ShapeMap:
+        """The same flow with ``steps`` map steps per period."""
+        return ShapeMap(self.scene, self.jvp_method, int(steps))
+
     # ---- layout ------------------------------------------------------
     @property
     def n_beads(self) -> int:
@@ -1368,6 +1372,14 @@ def recurrence_seeds(
     return seeds
 
 
+def _report(say, r, how):
+    outcome = f"period {r.period}" if r.success else "failed"
+    say(
+        f"    -> {outcome}{' (' + how + ')' if how else ''}: residual {r.residual_norm:.3g}, "
+        f"{r.n_iter} iterations, {r.wall_time_s:.1f} s; {r.message}"
+    )
+
+
 def _phase_points(fmap, period_ends, s):
     """Shooting points at every map step: each period end and its ``s - 1`` images."""
     pts = []
@@ -1394,6 +1406,7 @@ def find_cycles(
     dedupe_tol: float = 1e-6,
     identify_symmetric: bool = True,
     progress: Callable[[str], None] | None = None,
+    first_iter: int = 5,
     **solver,
 ) -> tuple[list[CycleResult], list[CycleResult]]:
     """Search a stroboscopic trajectory for periodic orbits.
@@ -1401,7 +1414,10 @@ def find_cycles(
     Seeds from :func:`recurrence_seeds`; each is solved with
     :func:`periodic_orbit` using ``ceil(p / max_segment)`` shooting points
     taken from the trajectory itself (``states[index + offset_k]``). When
-    the map takes ``s = fmap.steps_per_period > 1`` steps per period, every
+    the map takes ``s = fmap.steps_per_period > 1`` steps per period, each
+    seed is first solved for ``first_iter`` iterations with shooting points
+    at period ends only (``fmap.with_steps_per_period(1)``), which suits
+    orbits that are not strongly unstable; if that does not converge, every
     map step is a segment: the ``p s`` shooting points are the trajectory's
     period ends ``states[index + j]`` and the map steps from each of them.
     Returns ``(all_results, unique)``: every attempt (failures included, with
@@ -1432,11 +1448,38 @@ def find_cycles(
     for k, seed in enumerate(seeds):
         say(f"[{k + 1}/{len(seeds)}] period {seed.period} from strobe {seed.index} "
             f"(recurrence distance {seed.distance:.3g})")  # fmt: skip
+        m = math.ceil(seed.period / max_segment)
+        segments = segment_lengths(seed.period, m)
+        period_guess = x[seed.index + segment_starts(segments)]
         if s == 1:
-            m = math.ceil(seed.period / max_segment)
-            segments = segment_lengths(seed.period, m)
-            guess = x[seed.index + segment_starts(segments)]
+            guess = period_guess
         else:
+            if first_iter > 0 and hasattr(fmap, "with_steps_per_period"):
+                # shooting at period ends first: where the orbit is not strongly
+                # unstable it converges in a few iterations, while points inside
+                # the period, which the buckling half amplifies and the
+                # stretching half contracts again, make the linear model poor
+                # (ratio ~ -1e6 for the full step) and the trust region crawls
+                stage = dict(solver)
+                if stage.get("coarse_map") is not None:
+                    stage["coarse_map"] = stage["coarse_map"].with_steps_per_period(1)
+                stage["max_iter"] = first_iter
+                first = periodic_orbit(
+                    fmap.with_steps_per_period(1),
+                    period_guess,
+                    seed.period,
+                    tol=tol,
+                    floquet=floquet,
+                    seed_index=seed.index,
+                    known_floquet=known_floquet,
+                    **stage,
+                )
+                if first.success:
+                    results.append(first)
+                    _report(say, first, "period-end shooting")
+                    continue
+                say(f"    period-end shooting: residual {first.residual_norm:.3g}; "
+                    f"{s} shooting points per period next")  # fmt: skip
             try:
                 guess = _phase_points(fmap, x[seed.index : seed.index + seed.period], s)
             except MAP_ERRORS as err:
@@ -1457,12 +1500,7 @@ def find_cycles(
                 **solver,
             )
         )
-        r = results[-1]
-        outcome = f"period {r.period}" if r.success else "failed"
-        say(
-            f"    -> {outcome}: residual {r.residual_norm:.3g}, {r.n_iter} iterations, "
-            f"{r.wall_time_s:.1f} s; {r.message}"
-        )
+        _report(say, results[-1], f"{s} points per period" if s > 1 else "")
     unique = deduplicate(results, dedupe_tol, fmap.difference, shifts)
     unique.sort(key=lambda r: sharkovskii_key(r.period))
     return results, unique

@@ -250,6 +250,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         coarse_map=fmap.with_rtol(float(coarse)) if coarse else None,
         coarse_tol=float(params.get("coarse_tol", 1e-3)),
         progress=lambda line: print(line, flush=True),
+        first_iter=int(params.get("first_iter", 5)),
     )
     attrs = scene_attrs(scene)
     attrs.update({f"cycles.param.{k}": v for k, v in params.items()})

@@ -106,6 +106,7 @@ properties:
           coarse_rtol: {type: [number, "null"], exclusiveMinimum: 0, default: null}
           coarse_tol: {type: number, exclusiveMinimum: 0, default: 1.0e-3}
           divisor_margin: {type: number, minimum: 0, default: 0.0}
+          first_iter: {type: integer, minimum: 0, default: 5}
       orbit_point:
         type: object
         default: {}

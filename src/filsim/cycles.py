@@ -1480,6 +1480,23 @@ def find_cycles(
                     continue
                 say(f"    period-end shooting: residual {first.residual_norm:.3g}; "
                     f"{s} shooting points per period next")  # fmt: skip
+                if first.residual_norm < 1e-3:
+                    # continue from its iterate: the inner points are its images
+                    results.append(
+                        periodic_orbit(
+                            fmap,
+                            first.z_star,
+                            seed.period,
+                            n_shoot=seed.period * s,
+                            tol=tol,
+                            floquet=floquet,
+                            seed_index=seed.index,
+                            known_floquet=known_floquet,
+                            **solver,
+                        )
+                    )
+                    _report(say, results[-1], f"{s} points per period")
+                    continue
             try:
                 guess = _phase_points(fmap, x[seed.index : seed.index + seed.period], s)
             except MAP_ERRORS as err:

@@ -109,28 +109,13 @@ from .integrate._common import (
     min_step,
 )
 from .model.forces import elastic_forces
+from .model.mobility import beads_soa
 from .model.rhs import I_FLOW, P_KBEND, P_KSTRETCH, P_REST, shear_rate_at
 from .scene import Scene
 
 # ----------------------------------------------------------------------------
 # velocity kernels
 # ----------------------------------------------------------------------------
-
-
-@njit(cache=True)
-def _beads_soa(positions, forces, n_beads, dim, soa):
-    """Fill ``soa`` (6, N) with x, y, z of the beads and Fx, Fy, Fz from flat interleaved arrays.
-
-    A 2-D filament (``dim = 2``) is placed in z = 0 with zero z-force.
-    """
-    for i in range(n_beads):
-        for c in range(3):
-            if c < dim:
-                soa[c, i] = positions[dim * i + c]
-                soa[3 + c, i] = forces[dim * i + c]
-            else:
-                soa[c, i] = 0.0
-                soa[3 + c, i] = 0.0
 
 
 # Floating-point reassociation and contraction let LLVM vectorise the bead loop
@@ -180,7 +165,8 @@ def _velocity_parallel(points, soa, gdot, viscosity, radius, with_filament, out,
     """Write ``U(points)`` (n, 3) into ``out``; add close encounters to ``close_counts`` (n,).
 
     ``U = gdot * y * x_hat + [with_filament] sum_i G(r - R_i) F_i`` (paper
-    eqs. Ueuler, Green); bead positions and forces in ``soa`` (:func:`_beads_soa`).
+    eqs. Ueuler, Green); bead positions and forces in ``soa``
+    (:func:`filsim.model.mobility.beads_soa`).
     Returns the number of tracer-bead pairs with ``R < radius``. Threads
     split the tracers (``prange``).
     """
@@ -275,7 +261,7 @@ def tracer_velocity(
         raise ValueError("`viscosity` and `bead_diameter` must be positive")
     n_beads, dim = beads.shape
     soa = np.empty((6, n_beads))
-    _beads_soa(beads.ravel(), forces.ravel(), n_beads, dim, soa)
+    beads_soa(beads.ravel(), forces.ravel(), n_beads, dim, soa)
     if close_counts is None:
         close_counts = np.zeros(pts.shape[0], dtype=np.int64)
     elif close_counts.shape != (pts.shape[0],) or close_counts.dtype != np.int64:
@@ -313,7 +299,7 @@ class _Field:
                 filament_flat, self.n_beads, self.dim, fp[P_KBEND], fp[P_KSTRETCH], fp[P_REST],
                 self.forces,
             )  # fmt: skip
-            _beads_soa(filament_flat, self.forces, self.n_beads, self.dim, self.soa)
+            beads_soa(filament_flat, self.forces, self.n_beads, self.dim, self.soa)
             self.n_pairs += points.shape[0] * self.n_beads
         gdot = shear_rate_at(t, fp, self.flow_kind)
         self.n_calls += 1

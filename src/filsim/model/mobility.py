@@ -116,8 +116,12 @@ def rpy_matrix(positions, n, dim, eta, radius):
 
 
 @njit(cache=True, error_model="numpy")
-def _split(positions, forces, n, dim, soa):
-    """Fill ``soa`` (6, n) with x, y, z and Fx, Fy, Fz (z = 0 when ``dim`` is 2)."""
+def beads_soa(positions, forces, n, dim, soa):
+    """Fill ``soa`` (6, n) with x, y, z and Fx, Fy, Fz from flat interleaved arrays.
+
+    A 2-D filament (``dim = 2``) is placed in z = 0 with zero z-force; the
+    passive tracers (:mod:`filsim.tracers`) use the same layout.
+    """
     for i in range(n):
         for c in range(3):
             if c < dim:
@@ -205,7 +209,7 @@ def rpy_velocities(positions, forces, n, dim, eta, radius, out):
     alias ``forces`` or ``positions``.
     """
     soa = np.empty((6, n))
-    _split(positions, forces, n, dim, soa)
+    beads_soa(positions, forces, n, dim, soa)
     mu0 = 1.0 / (6.0 * math.pi * eta * radius)
     c_far = 1.0 / (8.0 * math.pi * eta)
     if n < PARALLEL_MIN_BEADS:
@@ -223,7 +227,7 @@ def rpy_velocities_serial(positions, forces, n, dim, eta, radius, out):
     The product the right-hand side uses (module docstring, "Threads").
     """
     soa = np.empty((6, n))
-    _split(positions, forces, n, dim, soa)
+    beads_soa(positions, forces, n, dim, soa)
     mu0 = 1.0 / (6.0 * math.pi * eta * radius)
     c_far = 1.0 / (8.0 * math.pi * eta)
     for i in range(n):
@@ -309,7 +313,7 @@ def rpy_block_row_sums(positions, n, dim, eta, radius, out):
     """
     soa = np.empty((6, n))
     zero = np.zeros(n * dim)
-    _split(positions, zero, n, dim, soa)
+    beads_soa(positions, zero, n, dim, soa)
     mu0 = 1.0 / (6.0 * math.pi * eta * radius)
     c_far = 1.0 / (8.0 * math.pi * eta)
     for i in range(n):

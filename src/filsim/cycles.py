@@ -67,6 +67,7 @@ reach 1e-9 for N <= 32).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -653,11 +654,11 @@ class ShapeMap:
     def with_rtol(self, rtol: float) -> ShapeMap:
         """The same map integrated with ``rtol = atol = rtol``."""
         scene = self.scene.replace({"integrator.rtol": rtol, "integrator.atol": rtol})
-        return ShapeMap(scene, self.jvp_method, self.steps_per_period)
+        return dataclasses.replace(self, scene=scene)
 
     def with_steps_per_period(self, steps: int) -> ShapeMap:
         """The same flow with ``steps`` map steps per period."""
-        return ShapeMap(self.scene, self.jvp_method, int(steps))
+        return dataclasses.replace(self, steps_per_period=int(steps))
 
     # ---- layout ------------------------------------------------------
     @property
@@ -1445,6 +1446,21 @@ def find_cycles(
         return None
 
     say(f"{len(seeds)} seeds: " + ", ".join(f"p={s.period}@{s.index}" for s in seeds))
+
+    def solve(the_map, guess, period, seed_index, **extra):
+        options = {**solver, **extra}
+        return periodic_orbit(
+            the_map,
+            guess,
+            period,
+            tol=tol,
+            floquet=floquet,
+            seed_index=seed_index,
+            known_floquet=known_floquet,
+            **options,
+        )
+
+    inner = f"{s} points per period" if s > 1 else ""
     for k, seed in enumerate(seeds):
         say(f"[{k + 1}/{len(seeds)}] period {seed.period} from strobe {seed.index} "
             f"(recurrence distance {seed.distance:.3g})")  # fmt: skip
@@ -1452,72 +1468,45 @@ def find_cycles(
         segments = segment_lengths(seed.period, m)
         period_guess = x[seed.index + segment_starts(segments)]
         if s == 1:
-            guess = period_guess
-        else:
-            if first_iter > 0 and hasattr(fmap, "with_steps_per_period"):
-                # shooting at period ends first: where the orbit is not strongly
-                # unstable it converges in a few iterations, while points inside
-                # the period, which the buckling half amplifies and the
-                # stretching half contracts again, make the linear model poor
-                # (ratio ~ -1e6 for the full step) and the trust region crawls
-                stage = dict(solver)
-                if stage.get("coarse_map") is not None:
-                    stage["coarse_map"] = stage["coarse_map"].with_steps_per_period(1)
-                stage["max_iter"] = first_iter
-                first = periodic_orbit(
-                    fmap.with_steps_per_period(1),
-                    period_guess,
-                    seed.period,
-                    tol=tol,
-                    floquet=floquet,
-                    seed_index=seed.index,
-                    known_floquet=known_floquet,
-                    **stage,
-                )
-                if first.success:
-                    results.append(first)
-                    _report(say, first, "period-end shooting")
-                    continue
-                say(f"    period-end shooting: residual {first.residual_norm:.3g}; "
-                    f"{s} shooting points per period next")  # fmt: skip
-                if first.residual_norm < 1e-3:
-                    # continue from its iterate: the inner points are its images
-                    results.append(
-                        periodic_orbit(
-                            fmap,
-                            first.z_star,
-                            seed.period,
-                            n_shoot=seed.period * s,
-                            tol=tol,
-                            floquet=floquet,
-                            seed_index=seed.index,
-                            known_floquet=known_floquet,
-                            **solver,
-                        )
-                    )
-                    _report(say, results[-1], f"{s} points per period")
-                    continue
-            try:
-                guess = _phase_points(fmap, x[seed.index : seed.index + seed.period], s)
-            except MAP_ERRORS as err:
-                start = time.perf_counter()
-                results.append(
-                    _failed(x[seed.index], seed.period, f"seed: {err}", seed.index, start)
-                )
-                continue
-        results.append(
-            periodic_orbit(
-                fmap,
-                guess,
+            results.append(solve(fmap, period_guess, seed.period, seed.index))
+            _report(say, results[-1], inner)
+            continue
+        if first_iter > 0 and hasattr(fmap, "with_steps_per_period"):
+            # shooting at period ends first: where the orbit is not strongly
+            # unstable it converges in a few iterations, while points inside
+            # the period, which the buckling half amplifies and the stretching
+            # half contracts again, make the linear model poor (ratio ~ -1e6
+            # for the full step) and the trust region crawls
+            coarse = solver.get("coarse_map")
+            first = solve(
+                fmap.with_steps_per_period(1),
+                period_guess,
                 seed.period,
-                tol=tol,
-                floquet=floquet,
-                seed_index=seed.index,
-                known_floquet=known_floquet,
-                **solver,
+                seed.index,
+                max_iter=first_iter,
+                coarse_map=coarse.with_steps_per_period(1) if coarse is not None else None,
             )
-        )
-        _report(say, results[-1], f"{s} points per period" if s > 1 else "")
+            if first.success:
+                results.append(first)
+                _report(say, first, "period-end shooting")
+                continue
+            say(f"    period-end shooting: residual {first.residual_norm:.3g}; "
+                f"{s} shooting points per period next")  # fmt: skip
+            if first.residual_norm < 1e-3:
+                # continue from its iterate: the inner points are its images
+                results.append(
+                    solve(fmap, first.z_star, seed.period, seed.index, n_shoot=seed.period * s)
+                )
+                _report(say, results[-1], inner)
+                continue
+        try:
+            guess = _phase_points(fmap, x[seed.index : seed.index + seed.period], s)
+        except MAP_ERRORS as err:
+            start = time.perf_counter()
+            results.append(_failed(x[seed.index], seed.period, f"seed: {err}", seed.index, start))
+            continue
+        results.append(solve(fmap, guess, seed.period, seed.index))
+        _report(say, results[-1], inner)
     unique = deduplicate(results, dedupe_tol, fmap.difference, shifts)
     unique.sort(key=lambda r: sharkovskii_key(r.period))
     return results, unique

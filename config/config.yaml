@@ -136,15 +136,21 @@ cycles:
                           # strongly nonlinear buckled segments at N = 256)
     floquet: 6            # leading Floquet multipliers per orbit
     floquet_tol: 1.0e-6   # their relative accuracy (ARPACK; each product integrates the orbit)
-    first_iter: 5         # iterations with shooting points at period ends only, before the
+    first_iter: 8         # iterations with shooting points at period ends only, before the
                           # points inside the period (converges orbits that are not strongly
                           # unstable, where the inner points make the linear model poor)
+    stall_iter: 3         # give up a stage whose residual fell less than 2x in 3 iterations
+                          # (a seed far from any orbit makes the trust region crawl)
     steps_per_period: 4   # shooting points per period (T/4 apart): one period amplifies
                           # perturbations by up to 1e9 at large mubar, and so the integrator's
                           # error; a quarter period by roughly its 4th root
     coarse_rtol: 1.0e-8   # map tolerance until |F|/|X| <= coarse_tol (6x fewer steps than 1e-10;
                           # its own error, rtol x amplification, is ~1e-3 relative at large mubar)
     coarse_tol: 1.0e-3
+    jvp_rtol: 1.0e-8      # map tolerance of the Newton steps' Jacobian-vector products (the
+                          # residual stays at rtol): 6x cheaper, the inexact Jacobian makes
+                          # the last iterations converge linearly instead of quadratically;
+                          # Floquet multipliers use rtol (at 1e-8 the leading one is 3e-3 off)
   orbit_point:            # fig. 3A-B. The paper draws a period-3 orbit at sigma 1, mubar 1.67e6;
     sigma: 0.75           # at N = 256 every period-3 solve there that converged (5 seeds) landed
     mubar: 3.35e+5        # on a buckled period-1 orbit (multiplier 1.016), while here a stable

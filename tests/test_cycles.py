@@ -194,6 +194,63 @@ def test_coarse_map_then_accurate_map():
     assert res.success, res.message
 
 
+def test_inexact_jacobian_map_converges_on_the_accurate_map():
+    """Newton with the derivative of a slightly wrong map (r off by 1e-4, like the
+    tangent of a looser integrator tolerance) still converges, linearly, to the
+    accurate map's orbit: the residual is the accurate map's."""
+    r_off = R_LOGISTIC + 1e-4
+    jac = IteratedMap(lambda x: r_off * x * (1.0 - x), lambda x, v: r_off * (1.0 - 2.0 * x) * v)
+    exact = periodic_orbit(logistic_map(), np.array([0.5]), 3, tol=1e-14)
+    res = periodic_orbit(logistic_map(), np.array([0.5]), 3, tol=1e-14, jvp_map=jac, max_iter=60)
+    assert res.success, res.message
+    assert same_orbit(res.orbit, exact.orbit, tol=1e-12)
+    f3 = logistic_map().step(res.z_star, 3)
+    assert abs(f3[0] - res.z_star[0]) <= 1e-14 * abs(res.z_star[0])
+    # the slightly wrong map's own orbit is 1e-5 away: the solve did not land there
+    own = periodic_orbit(jac, exact.z_star, 3, tol=1e-14)
+    assert not same_orbit(own.orbit, exact.orbit, tol=1e-8)
+
+
+def test_newton_gives_up_when_the_residual_stalls():
+    """F(x) = x^2 + 1 has no real root: |F| creeps towards its minimum 1; with
+    ``stall_iter`` Newton stops once 3 iterations brought less than a 2x decrease,
+    and says so, rather than using all its iterations."""
+    res_all = newton_krylov_hookstep(
+        lambda x: x**2 + 1.0, np.array([3.0]), jvp=lambda x, v: 2 * x * v, max_iter=40
+    )
+    res = newton_krylov_hookstep(
+        lambda x: x**2 + 1.0,
+        np.array([3.0]),
+        jvp=lambda x, v: 2 * x * v,
+        max_iter=40,
+        stall_iter=3,
+    )
+    assert not res.success and not res_all.success
+    assert "stalled" in res.message
+    assert 3 <= res.n_iter < res_all.n_iter
+    h = res.history
+    assert h[-1] > 0.5 * h[-4]
+    assert all(h[k] <= 0.5 * h[k - 3] for k in range(3, len(h) - 1))
+    # a seed that stalls on the coarse map is not handed to the accurate map
+    calls = {"accurate": 0}
+
+    def accurate(x):
+        calls["accurate"] += 1
+        return x + 1.0 + 0.1 * np.sin(x)
+
+    nofix = IteratedMap(lambda x: x + 1.0 + 0.1 * np.sin(x))
+    orbit = periodic_orbit(
+        IteratedMap(accurate), np.array([0.3]), 1, coarse_map=nofix, stall_iter=3, max_iter=30
+    )
+    assert not orbit.success and "stalled" in orbit.message
+    assert calls["accurate"] == 0 and orbit.n_iter < 30
+    # converging problems are not cut short
+    ok = newton_krylov_hookstep(
+        np.arctan, np.array([3.0]), jvp=lambda x, v: v / (1 + x**2), atol=1e-14, stall_iter=2
+    )
+    assert ok.success, ok.message
+
+
 def test_hookstep_rescues_overshooting_newton():
     """F = arctan: plain Newton diverges from |x0| > 1.39, the trust region does not."""
     res = newton_krylov_hookstep(

@@ -167,6 +167,7 @@ class NewtonResult:
     residual_norm: ``|F(x)|``; relative_residual: ``|F(x)| / |x|``.
     n_iter: Newton iterations; n_residual, n_jvp: evaluations of ``F`` and of
     ``J v``. history: ``|F|`` at the start and after each iteration.
+    stalled: it gave up because ``|F|`` stopped decreasing (``stall_iter``).
     """
 
     x: np.ndarray
@@ -179,6 +180,7 @@ class NewtonResult:
     success: bool
     message: str
     history: tuple[float, ...]
+    stalled: bool = False
 
 
 def _arnoldi(matvec, r0, max_dim, rtol):
@@ -314,6 +316,8 @@ def newton_krylov_hookstep(
     map_errors: tuple[type[BaseException], ...] = MAP_ERRORS,
     callback: Callable[[dict], None] | None = None,
     linear_model: Callable | None = None,
+    stall_iter: int = 0,
+    stall_ratio: float = 0.5,
 ) -> NewtonResult:
     """Solve ``F(x) = 0`` by Newton–Krylov with a hookstep trust region.
 
@@ -350,6 +354,11 @@ def newton_krylov_hookstep(
         (:func:`_condensed_shooting`). The trust region bounds ``|u|`` by the
         hook and then ``|dx|`` by scaling ``dx`` (the linear model of the
         scaled step is ``(1 - alpha) F + alpha (F + J dx)``).
+    stall_iter, stall_ratio
+        Give up when ``|F|`` after an iteration is above ``stall_ratio`` times
+        its value ``stall_iter`` iterations earlier (0: never). A seed far from
+        any orbit of a chaotic map makes the trust region crawl with tiny
+        steps; every one of them costs a map evaluation per hook.
 
     Returns
     -------
@@ -373,9 +382,10 @@ def newton_krylov_hookstep(
     n_res = 0
     n_jvp = 0
 
-    def fail(message, fx):
+    def fail(message, fx, stalled=False):
         nf = float(np.linalg.norm(fx)) if fx is not None else math.nan
         return NewtonResult(
+            stalled=stalled,
             x=x,
             residual=fx if fx is not None else np.full_like(x, np.nan),
             residual_norm=nf,
@@ -419,6 +429,13 @@ def newton_krylov_hookstep(
             )
         if it >= max_iter:
             return fail(f"not converged in {max_iter} iterations: |F| = {nf:.3g}", fx)
+        if stall_iter > 0 and it >= stall_iter and nf > stall_ratio * history[-1 - stall_iter]:
+            return fail(
+                f"stalled: |F| = {nf:.3g} after {it} iterations, above {stall_ratio:g} x "
+                f"its value {stall_iter} iterations before ({history[-1 - stall_iter]:.3g})",
+                fx,
+                stalled=True,
+            )
         it += 1
         lift = None
         r0 = fx
@@ -1073,6 +1090,8 @@ def periodic_orbit(
     coarse_tol: float = 1e-3,
     floquet_tol: float = 1e-10,
     known_floquet: Callable | None = None,
+    jvp_map=None,
+    stall_iter: int = 0,
 ) -> CycleResult:
     """Find a period-``period`` orbit of ``fmap`` near ``x0`` and post-process it.
 
@@ -1093,8 +1112,9 @@ def periodic_orbit(
         map from it.
     tol
         Relative residual ``|F|/|X|`` to reach.
-    max_iter, max_krylov, krylov_tol, trust_radius
-        See :func:`newton_krylov_hookstep`.
+    max_iter, max_krylov, krylov_tol, trust_radius, stall_iter
+        See :func:`newton_krylov_hookstep` (``stall_iter`` applies to each
+        stage: coarse, then accurate).
     floquet, floquet_tol
         Number of Floquet multipliers to compute (0: none), and ARPACK's
         relative tolerance for them (at most 10 restarts).
@@ -1120,6 +1140,16 @@ def periodic_orbit(
         used), then on ``fmap`` from there; ``max_iter`` counts both. Far from the orbit
         the map's accuracy is wasted, and a 100x looser tolerance costs about
         3x less with a fourth-order method.
+    jvp_map
+        Optional map whose Jacobian-vector products replace ``fmap``'s in the
+        accurate Newton stage (the same flow at
+        a looser tolerance, :meth:`ShapeMap.with_rtol`); the residual is still
+        ``fmap``'s, so the orbit is converged on the accurate map. An inexact
+        Jacobian only slows Newton from quadratic to linear convergence with
+        ratio about ``|(DF)^-1| |DF - DF_jvp|``: with the tangent error ``~1e-6``
+        of a 1e-8 map and ``|(DF)^-1| = 1/|1 - lambda|`` this is far below 1
+        unless a multiplier ``lambda`` is within ``~1e-5`` of 1, while each
+        product costs 6x less than at 1e-10.
 
     Returns
     -------
@@ -1153,9 +1183,11 @@ def periodic_orbit(
         raise ValueError(f"`x0` must be (n,) or (m, n), got shape {guess.shape}")
     size = pts.shape[1]
 
-    def solve(the_map, x_start, the_tol, iterations, radius):
-        residual, jvp = _shooting_functions(the_map, segments, size)
-        linear_model = _condensed_shooting(the_map, segments, size) if condense and m > 1 else None
+    def solve(the_map, x_start, the_tol, iterations, radius, jac_map=None):
+        jac_map = the_map if jac_map is None else jac_map
+        residual, _ = _shooting_functions(the_map, segments, size)
+        _, jvp = _shooting_functions(jac_map, segments, size)
+        linear_model = _condensed_shooting(jac_map, segments, size) if condense and m > 1 else None
         return newton_krylov_hookstep(
             residual,
             x_start,
@@ -1168,6 +1200,7 @@ def periodic_orbit(
             krylov_tol=krylov_tol,
             trust_radius=radius,
             fd_noise=the_map.fd_noise,
+            stall_iter=stall_iter,
         )
 
     x_start, stages = pts.ravel(), []
@@ -1177,9 +1210,12 @@ def periodic_orbit(
         stages.append(first)
         if first.relative_residual < 1.0 and np.all(np.isfinite(first.x)):
             x_start = first.x
-    used = sum(r.n_iter for r in stages)
-    res = solve(fmap, x_start, tol, max(max_iter - used, 1), trust_radius)
-    stages.append(res)
+    if stages and stages[-1].stalled:
+        res = stages[-1]  # far above the coarse map's noise: the accurate one would stall too
+    else:
+        used = sum(r.n_iter for r in stages)
+        res = solve(fmap, x_start, tol, max(max_iter - used, 1), trust_radius, jvp_map)
+        stages.append(res)
     shoot = res.x.reshape(m, size)
     history = tuple(h for r in stages for h in r.history)
     common = dict(
@@ -1226,7 +1262,12 @@ def periodic_orbit(
             message += "; an orbit found before (its multipliers reused)"
         elif floquet:
             mult = floquet_multipliers(
-                fmap, shoot_d, segs, n_eig=floquet, tol=floquet_tol, max_restarts=10
+                fmap,
+                shoot_d,
+                segs,
+                n_eig=floquet,
+                tol=floquet_tol,
+                max_restarts=10,
             )
         else:
             mult = np.empty(0, dtype=np.complex128)
@@ -1393,6 +1434,19 @@ def _phase_points(fmap, period_ends, s):
     return np.stack(pts)
 
 
+def _with_work_of(result: CycleResult, before: CycleResult | None) -> CycleResult:
+    """``result`` with the iterations, evaluations and wall time of the stage ``before`` added."""
+    if before is None:
+        return result
+    return dataclasses.replace(
+        result,
+        n_iter=result.n_iter + before.n_iter,
+        n_residual=result.n_residual + before.n_residual,
+        n_jvp=result.n_jvp + before.n_jvp,
+        wall_time_s=result.wall_time_s + before.wall_time_s,
+    )
+
+
 def find_cycles(
     fmap,
     states,
@@ -1477,7 +1531,7 @@ def find_cycles(
             # the period, which the buckling half amplifies and the stretching
             # half contracts again, make the linear model poor (ratio ~ -1e6
             # for the full step) and the trust region crawls
-            coarse = solver.get("coarse_map")
+            coarse, jac = solver.get("coarse_map"), solver.get("jvp_map")
             first = solve(
                 fmap.with_steps_per_period(1),
                 period_guess,
@@ -1485,6 +1539,7 @@ def find_cycles(
                 seed.index,
                 max_iter=first_iter,
                 coarse_map=coarse.with_steps_per_period(1) if coarse is not None else None,
+                jvp_map=jac.with_steps_per_period(1) if jac is not None else None,
             )
             if first.success:
                 results.append(first)
@@ -1494,18 +1549,19 @@ def find_cycles(
                 f"{s} shooting points per period next")  # fmt: skip
             if first.residual_norm < 1e-3:
                 # continue from its iterate: the inner points are its images
-                results.append(
-                    solve(fmap, first.z_star, seed.period, seed.index, n_shoot=seed.period * s)
-                )
+                again = solve(fmap, first.z_star, seed.period, seed.index, n_shoot=seed.period * s)
+                results.append(_with_work_of(again, first))
                 _report(say, results[-1], inner)
                 continue
+        else:
+            first = None
         try:
             guess = _phase_points(fmap, x[seed.index : seed.index + seed.period], s)
         except MAP_ERRORS as err:
             start = time.perf_counter()
             results.append(_failed(x[seed.index], seed.period, f"seed: {err}", seed.index, start))
             continue
-        results.append(solve(fmap, guess, seed.period, seed.index))
+        results.append(_with_work_of(solve(fmap, guess, seed.period, seed.index), first))
         _report(say, results[-1], inner)
     unique = deduplicate(results, dedupe_tol, fmap.difference, shifts)
     unique.sort(key=lambda r: sharkovskii_key(r.period))

@@ -218,7 +218,10 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     ``steps_per_period`` (shooting points per period, :class:`filsim.cycles.ShapeMap`),
     ``coarse_rtol``/``coarse_tol`` (a looser map tolerance used until the
     residual reaches ``coarse_tol``; None: none), ``divisor_margin``
-    (:func:`filsim.cycles.recurrence_seeds`).
+    (:func:`filsim.cycles.recurrence_seeds`), ``jvp_rtol`` (the map tolerance of
+    the Jacobian-vector products of the accurate Newton stage; None: ``rtol``),
+    ``stall_iter`` (give up a seed whose residual fell less than 2x in that many
+    iterations; 0: never).
     """
     import numpy as np
 
@@ -234,6 +237,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         steps_per_period=int(params.get("steps_per_period", 1)),
     )
     coarse = params.get("coarse_rtol")
+    jvp_rtol = params.get("jvp_rtol")
     positions = np.asarray(run["position"].values)[int(params["transient"]) :]
     states = fmap.states(positions)
     results, unique = find_cycles(
@@ -249,6 +253,8 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         max_iter=int(params["max_iter"]),
         coarse_map=fmap.with_rtol(float(coarse)) if coarse else None,
         coarse_tol=float(params.get("coarse_tol", 1e-3)),
+        jvp_map=fmap.with_rtol(float(jvp_rtol)) if jvp_rtol else None,
+        stall_iter=int(params.get("stall_iter", 0)),
         progress=lambda line: print(line, flush=True),
         first_iter=int(params.get("first_iter", 5)),
     )

@@ -427,6 +427,38 @@ def test_cycles_dataset_round_trip(tmp_path):
     assert int(back["seed_index"][0]) == 7
 
 
+def test_table2_comparison_with_the_paper(tmp_path):
+    """At (1.67e6, 1) the paper lists 1,2,3,4,5,7,9,22,44; a file holding the stable
+    and the unstable logistic 3-cycles and a failed seed confirms 3, misses 1 and 2
+    (searched up to p_max = 3), did not search the rest, and adds nothing new."""
+    from filsim.tables import PAPER_TABLE2, table2_comparison, write_table2_comparison
+
+    roots = logistic_period3_roots()
+    found = [periodic_orbit(logistic_map(), np.array([x]), 3, tol=1e-13) for x in roots[:2]]
+    found = [r for r in found if r.success]
+    assert {bool(np.max(np.abs(r.floquet)) < 1) for r in found} >= {True}
+    failed = periodic_orbit(IteratedMap(lambda x: x + 1.0), np.array([0.3]), 1, max_iter=3)
+    path = write_dataset(
+        cycles_dataset(found + [failed], {"derived.mubar": 1.67e6, "flow.sigma": 1.0}),
+        tmp_path / "c.nc",
+    )
+    (row,) = table2_comparison([path], p_max=3)
+    assert row["paper"] == "1 2 3 4 5 7 9 22 44"
+    assert row["ours"] == "3" and row["ours_stable"] == "3"
+    assert row["confirmed"] == "3" and row["not_found"] == "1 2"
+    assert row["not_searched"] == "4 5 7 9 22 44" and row["new"] == "-"
+    assert row["seeds"] == len(found) + 1 and row["converged"] == len(found)
+    # the starred cells of the paper keep their star; every grid cell is in the table
+    write_dataset(
+        cycles_dataset([failed], {"derived.mubar": 3.35e7, "flow.sigma": 0.75}), tmp_path / "d.nc"
+    )
+    rows = write_table2_comparison([tmp_path / "d.nc", path], tmp_path / "t.csv", p_max=3)
+    assert [r["mubar"] for r in rows] == [1.67e6, 3.35e7]
+    assert rows[1]["paper"] == "1*" and rows[1]["not_found"] == "1"
+    assert len(PAPER_TABLE2) == 48
+    assert (tmp_path / "t.csv").read_text().splitlines()[0].startswith("mubar,sigma,paper")
+
+
 # --------------------------------------------------------------------------
 # the filament
 # --------------------------------------------------------------------------

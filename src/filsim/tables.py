@@ -13,6 +13,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .scene import Scene
 
 
@@ -121,6 +123,117 @@ def write_table2(cycle_files, csv_path, tex_path) -> dict:
     lines += [r"\hline", r"\end{tabular}", ""]
     _atomic_text(tex_path, "\n".join(lines))
     return cells
+
+
+# Table II of the paper: periods of the orbits its solver found (relative
+# residual 2e-2, minimal periods not checked); True marks the cells the paper
+# stars (chaotic dynamics, only short orbits found so far).
+PAPER_TABLE2: dict[tuple[float, float], tuple[tuple[int, ...], bool]] = {
+    (3.35e4, 0.75): ((1,), False), (3.35e4, 1.0): ((1,), False), (3.35e4, 1.25): ((1,), False),
+    (4.47e4, 0.75): ((1,), False), (4.47e4, 1.0): ((1,), False), (4.47e4, 1.25): ((1,), False),
+    (6.67e4, 0.75): ((1, 16), False), (6.67e4, 1.0): ((1,), False), (6.67e4, 1.25): ((1,), False),
+    (9.57e4, 0.75): ((1, 4, 20, 22, 23, 27), False),
+    (9.57e4, 1.0): ((2, 4, 11), False),
+    (9.57e4, 1.25): ((1, 2, 3, 12, 13, 24, 25), False),
+    (1.67e5, 0.75): ((1, 2, 10, 14, 33), False),
+    (1.67e5, 1.0): ((1, 2, 3), False),
+    (1.67e5, 1.25): ((1, 2), False),
+    (2.23e5, 0.75): ((1, 2), False), (2.23e5, 1.0): ((1, 2, 3), False),
+    (2.23e5, 1.25): ((1, 2), False),
+    (3.35e5, 0.75): ((1, 2, 3, 4, 5, 7, 9, 10, 15, 19, 22, 23, 31), False),
+    (3.35e5, 1.0): ((1, 2), False),
+    (3.35e5, 1.25): ((1, 2, 7), False),
+    (4.47e5, 0.75): ((1,), False),
+    (4.47e5, 1.0): ((1, 2, 3, 5, 6, 7, 13, 19, 37, 41), False),
+    (4.47e5, 1.25): ((1,), False),
+    (6.70e5, 0.75): ((1, 2, 5, 7, 12, 25, 32, 41, 47, 50, 68, 76, 85, 100, 104), False),
+    (6.70e5, 1.0): ((1,), False),
+    (6.70e5, 1.25): ((1, 2), False),
+    (9.57e5, 0.75): ((1, 126), False), (9.57e5, 1.0): ((1, 4, 9), False),
+    (9.57e5, 1.25): ((1, 2), False),
+    (1.67e6, 0.75): ((1, 50, 54, 62, 65, 66, 70, 80, 86, 108, 132), False),
+    (1.67e6, 1.0): ((1, 2, 3, 4, 5, 7, 9, 22, 44), False),
+    (1.67e6, 1.25): ((1,), False),
+    (2.23e6, 0.75): ((1, 11, 12, 28), False), (2.23e6, 1.0): ((1, 2, 45), False),
+    (2.23e6, 1.25): ((1,), False),
+    (3.34e6, 0.75): ((1, 2, 4, 32), False), (3.34e6, 1.0): ((1, 4), False),
+    (3.34e6, 1.25): ((1,), False),
+    (6.67e6, 0.75): ((1,), True), (6.67e6, 1.0): ((1, 17), False), (6.67e6, 1.25): ((1,), False),
+    (1.67e7, 0.75): ((1,), True), (1.67e7, 1.0): ((1,), True), (1.67e7, 1.25): ((1,), True),
+    (3.35e7, 0.75): ((1,), True), (3.35e7, 1.0): ((1,), True), (3.35e7, 1.25): ((1,), True),
+}  # fmt: skip
+
+
+def _paper_cell(mubar: float, sigma: float):
+    for (mu, sg), value in PAPER_TABLE2.items():
+        if abs(mu - mubar) <= 5e-3 * mu and abs(sg - sigma) <= 1e-9:
+            return value
+    return None
+
+
+def _join(periods) -> str:
+    return " ".join(str(p) for p in periods) if len(periods) else "-"
+
+
+def table2_comparison(cycle_files, p_max: int) -> list[dict]:
+    """Our table II against the paper's, one row per (mubar, sigma).
+
+    Columns: the paper's periods; ours (converged, minimal, distinct); ours
+    that are stable (all multipliers computed inside the unit circle); the
+    paper's periods we confirm; the paper's periods up to ``p_max`` (the
+    longest we searched) that we did not find; the paper's longer ones (not
+    searched); periods we found that the paper does not list; the seeds
+    tried and how many converged.
+    """
+    from .cycles import sharkovskii_sorted
+    from .io import read_dataset
+
+    rows = []
+    for path in cycle_files:
+        ds = read_dataset(path)
+        mubar, sigma = float(ds.attrs["derived.mubar"]), float(ds.attrs["flow.sigma"])
+        ok = ds["success"].values.astype(bool)
+        periods = ds["period"].values
+        ours = sharkovskii_sorted(sorted({int(p) for p in periods[ok]}))
+        stable = set()
+        for k in np.flatnonzero(ok):
+            mult = ds["floquet_real"].values[k] + 1j * ds["floquet_imag"].values[k]
+            mult = mult[np.isfinite(mult)]
+            if mult.size and float(np.max(np.abs(mult))) < 1.0:
+                stable.add(int(periods[k]))
+        cell = _paper_cell(mubar, sigma)
+        paper = cell[0] if cell else ()
+        searched = [p for p in paper if p <= p_max]
+        rows.append(
+            {
+                "mubar": mubar,
+                "sigma": sigma,
+                "paper": _join(paper) + ("*" if cell and cell[1] else ""),
+                "ours": _join(ours),
+                "ours_stable": _join(sharkovskii_sorted(sorted(stable))),
+                "confirmed": _join([p for p in paper if p in ours]),
+                "not_found": _join([p for p in searched if p not in ours]),
+                "not_searched": _join([p for p in paper if p > p_max]),
+                "new": _join([p for p in ours if p not in paper]),
+                "seeds": int(ok.size),
+                "converged": int(ok.sum()),
+            }
+        )
+    rows.sort(key=lambda r: (r["mubar"], r["sigma"]))
+    return rows
+
+
+def write_table2_comparison(cycle_files, csv_path, p_max: int) -> list[dict]:
+    """Write :func:`table2_comparison` as CSV; returns its rows."""
+    rows = table2_comparison(cycle_files, p_max)
+    fields = list(rows[0]) if rows else ["mubar", "sigma"]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=fields)
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in row.items()})
+    _atomic_text(csv_path, buf.getvalue())
+    return rows
 
 
 def write_drag_table(comparison_path, csv_path, tex_path) -> list[dict]:

@@ -74,4 +74,5 @@ def get_final_output():
         name=["fig5ab_tracers", "fig5c_msd", "fig5_cpdf"],
         ext=["png", "pdf"],
     )
-    return shapes + bench + figures + tables + tracers
+    comparison = ["results/tables/table2_vs_paper.csv"]
+    return shapes + bench + figures + tables + comparison + tracers

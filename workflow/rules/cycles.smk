@@ -30,6 +30,7 @@ rule table2:
     output:
         csv="results/tables/table2_cycles.csv",
         tex="results/tables/table2_cycles.tex",
+        comparison="results/tables/table2_vs_paper.csv",
     log:
         "results/logs/table2.log",
     conda:
@@ -38,6 +39,8 @@ rule table2:
     resources:
         mem_mb=1000,
         runtime=10,
+    params:
+        p_max=config["cycles"]["search"]["p_max"],
     script:
         "../scripts/table2.py"
 

@@ -1,12 +1,15 @@
-"""Snakemake adapter: table II from the per-point cycle files."""
+"""Snakemake adapter: table II from the per-point cycle files, and its comparison with the paper."""
 
 from filsim.pipeline import logged
-from filsim.tables import write_table2
+from filsim.tables import write_table2, write_table2_comparison
 
 
-def main(inputs, output, log):
+def main(inputs, params, output, log):
     with logged(log):
         write_table2(list(inputs), output.csv, output.tex)
+        rows = write_table2_comparison(list(inputs), output.comparison, int(params.p_max))
+        for row in rows:
+            print(row)
 
 
-main(snakemake.input, snakemake.output, snakemake.log[0])
+main(snakemake.input, snakemake.params, snakemake.output, snakemake.log[0])

@@ -141,6 +141,9 @@ cycles:
                           # unstable, where the inner points make the linear model poor)
     stall_iter: 3         # give up a stage whose residual fell less than 2x in 3 iterations
                           # (a seed far from any orbit makes the trust region crawl)
+    relax_periods: 5      # a period-end stage that ends below 1e-3 is retried with each trial
+                          # point mapped 5 times around the orbit (converges stable orbits
+                          # with a multiplier near 1, where Newton alone crawls)
     steps_per_period: 4   # shooting points per period (T/4 apart): one period amplifies
                           # perturbations by up to 1e9 at large mubar, and so the integrator's
                           # error; a quarter period by roughly its 4th root

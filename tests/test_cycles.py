@@ -211,6 +211,32 @@ def test_inexact_jacobian_map_converges_on_the_accurate_map():
     assert not same_orbit(own.orbit, exact.orbit, tol=1e-8)
 
 
+def slow_curved_map(eps: float = 1e-3) -> IteratedMap:
+    """Stable fixed point at 0 with a slow direction s (multiplier 1 - eps) and a fast
+    one q (0.3) relaxing to the curved manifold q = s^2."""
+    return IteratedMap(
+        lambda x: np.array([(1.0 - eps) * x[0], 0.3 * (x[1] - x[0] ** 2) + x[0] ** 2]),
+        lambda x, v: np.array([(1.0 - eps) * v[0], 0.3 * v[1] + 1.4 * x[0] * v[0]]),
+    )
+
+
+def test_relaxed_trial_points_converge_a_slow_curved_fixed_point():
+    """Newton's full step along the slow direction (length s) leaves a fast residual
+    0.7 s^2 >> eps s, so the trust region crawls at steps ~ eps; relaxing each trial
+    point by 5 turns of the map damps it by 0.3^5 and Newton converges in a few
+    iterations. Both solve the same equations: the fixed point is 0."""
+    fmap = slow_curved_map()
+    x0 = np.array([0.1, 0.01])
+    plain = periodic_orbit(fmap, x0, 1, tol=0.0, max_iter=12, floquet=0)
+    res = periodic_orbit(fmap, x0, 1, tol=0.0, max_iter=12, floquet=0, relax_periods=5)
+    assert not plain.success
+    assert abs(plain.z_star[0]) > 1e-2  # crawled less than 90 % of the way
+    # tol = 0 with |x| -> 0: judge by the absolute residual history instead
+    assert res.history[-1] < 1e-12 < plain.history[-1]
+    assert np.abs(res.z_star).max() < 1e-10
+    assert len([h for h in res.history if h > 1e-12]) <= 6
+
+
 def test_newton_gives_up_when_the_residual_stalls():
     """F(x) = x^2 + 1 has no real root: |F| creeps towards its minimum 1; with
     ``stall_iter`` Newton stops once 3 iterations brought less than a 2x decrease,

@@ -318,6 +318,7 @@ def newton_krylov_hookstep(
     linear_model: Callable | None = None,
     stall_iter: int = 0,
     stall_ratio: float = 0.5,
+    relax: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> NewtonResult:
     """Solve ``F(x) = 0`` by Newton–Krylov with a hookstep trust region.
 
@@ -359,6 +360,12 @@ def newton_krylov_hookstep(
         its value ``stall_iter`` iterations earlier (0: never). A seed far from
         any orbit of a chaotic map makes the trust region crawl with tiny
         steps; every one of them costs a map evaluation per hook.
+    relax
+        Optional ``relax(x) -> x'`` applied to every trial point ``x + dx``
+        before its residual is evaluated (the trial point is then ``x'``).
+        :func:`periodic_orbit` uses a few turns of the map itself: near a
+        stable orbit it damps the fast directions that a long Newton step
+        along a slow, curved one has disturbed.
 
     Returns
     -------
@@ -508,6 +515,11 @@ def newton_krylov_hookstep(
                     fx,
                 )
             x_try = x + dx
+            if relax is not None:
+                try:
+                    x_try = np.asarray(relax(x_try), dtype=np.float64).ravel()
+                except map_errors:
+                    x_try = np.full_like(x, np.nan)
             n_res += 1
             try:
                 f_try = np.asarray(residual(x_try), dtype=np.float64).ravel()
@@ -1092,6 +1104,7 @@ def periodic_orbit(
     known_floquet: Callable | None = None,
     jvp_map=None,
     stall_iter: int = 0,
+    relax_periods: int = 0,
 ) -> CycleResult:
     """Find a period-``period`` orbit of ``fmap`` near ``x0`` and post-process it.
 
@@ -1151,6 +1164,17 @@ def periodic_orbit(
         unless a multiplier ``lambda`` is within ``~1e-5`` of 1, while each
         product costs 6x less than at 1e-10.
 
+    relax_periods
+        ``k > 0``: every Newton trial point is mapped ``k`` times around the
+        orbit (``k p`` periods from the first shooting point; the others are
+        rebuilt from it) before its residual counts (``relax`` of
+        :func:`newton_krylov_hookstep`). For stable orbits with a multiplier
+        near 1, where the Newton step along the slow direction is long and
+        the map curved on that scale: the map's own contraction removes what
+        the step did to the fast directions (sigma 1.25, mubar 3.35e4: 1e-4 to
+        3e-9 in 5 iterations with k = 5, against a crawl at 1e-6 without).
+        Unstable directions grow by ``|lambda|^k``, so it is for stable orbits.
+
     Returns
     -------
     CycleResult
@@ -1183,6 +1207,20 @@ def periodic_orbit(
         raise ValueError(f"`x0` must be (n,) or (m, n), got shape {guess.shape}")
     size = pts.shape[1]
 
+    def relaxer(the_map):
+        if relax_periods <= 0:
+            return None
+        offsets = segment_starts(segments)
+
+        def relax(flat):
+            first = the_map.step(flat[:size], int(relax_periods) * n_steps, start=0)
+            pts = [first]
+            for q, o in zip(segments[:-1], offsets, strict=False):
+                pts.append(the_map.step(pts[-1], q, start=int(o)))
+            return np.concatenate(pts)
+
+        return relax
+
     def solve(the_map, x_start, the_tol, iterations, radius, jac_map=None):
         jac_map = the_map if jac_map is None else jac_map
         residual, _ = _shooting_functions(the_map, segments, size)
@@ -1201,6 +1239,7 @@ def periodic_orbit(
             trust_radius=radius,
             fd_noise=the_map.fd_noise,
             stall_iter=stall_iter,
+            relax=relaxer(the_map),
         )
 
     x_start, stages = pts.ravel(), []
@@ -1462,6 +1501,7 @@ def find_cycles(
     identify_symmetric: bool = True,
     progress: Callable[[str], None] | None = None,
     first_iter: int = 5,
+    relax_periods: int = 0,
     **solver,
 ) -> tuple[list[CycleResult], list[CycleResult]]:
     """Search a stroboscopic trajectory for periodic orbits.
@@ -1475,6 +1515,11 @@ def find_cycles(
     orbits that are not strongly unstable; if that does not converge, every
     map step is a segment: the ``p s`` shooting points are the trajectory's
     period ends ``states[index + j]`` and the map steps from each of them.
+    With ``relax_periods = k > 0``, a period-end stage that ends below a
+    relative residual of 1e-3 is first retried from the seed with every
+    trial point relaxed by ``k`` turns of the map (:func:`periodic_orbit`),
+    which converges stable orbits with a slow, curved direction, before the
+    inner points are tried.
     Returns ``(all_results, unique)``: every attempt (failures included, with
     their ``seed_index``) and the distinct converged orbits
     (:func:`deduplicate`, identifying symmetric copies when
@@ -1545,6 +1590,27 @@ def find_cycles(
                 results.append(first)
                 _report(say, first, "period-end shooting")
                 continue
+            if relax_periods > 0 and first.residual_norm < 1e-3:
+                say(f"    period-end shooting: residual {first.residual_norm:.3g}; "
+                    f"again from the seed with trial points relaxed by {relax_periods} "
+                    "turns")  # fmt: skip
+                # from the seed, not from that iterate: where Newton crawled it can
+                # end beside an unstable direction that the relaxation amplifies
+                relaxed = solve(
+                    fmap.with_steps_per_period(1),
+                    period_guess,
+                    seed.period,
+                    seed.index,
+                    max_iter=first_iter,
+                    coarse_map=None,
+                    jvp_map=jac.with_steps_per_period(1) if jac is not None else None,
+                    relax_periods=relax_periods,
+                )
+                first = _with_work_of(relaxed, first)
+                if first.success:
+                    results.append(first)
+                    _report(say, first, "period-end shooting, relaxed")
+                    continue
             say(f"    period-end shooting: residual {first.residual_norm:.3g}; "
                 f"{s} shooting points per period next")  # fmt: skip
             if first.residual_norm < 1e-3:

@@ -221,7 +221,8 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     (:func:`filsim.cycles.recurrence_seeds`), ``jvp_rtol`` (the map tolerance of
     the Jacobian-vector products of the accurate Newton stage; None: ``rtol``),
     ``stall_iter`` (give up a seed whose residual fell less than 2x in that many
-    iterations; 0: never).
+    iterations; 0: never), ``relax_periods`` (turns of the map applied to each
+    trial point when a period-end stage is retried; 0: no retry).
     """
     import numpy as np
 
@@ -257,6 +258,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         stall_iter=int(params.get("stall_iter", 0)),
         progress=lambda line: print(line, flush=True),
         first_iter=int(params.get("first_iter", 5)),
+        relax_periods=int(params.get("relax_periods", 0)),
     )
     attrs = scene_attrs(scene)
     attrs.update({f"cycles.param.{k}": v for k, v in params.items()})

@@ -107,6 +107,7 @@ properties:
           coarse_tol: {type: number, exclusiveMinimum: 0, default: 1.0e-3}
           jvp_rtol: {type: [number, "null"], exclusiveMinimum: 0, default: null}
           stall_iter: {type: integer, minimum: 0, default: 0}
+          relax_periods: {type: integer, minimum: 0, default: 0}
           divisor_margin: {type: number, minimum: 0, default: 0.0}
           first_iter: {type: integer, minimum: 0, default: 5}
       orbit_point:

@@ -412,30 +412,44 @@ def cpdf_figure(ds: xr.Dataset):
 
 
 def leading_period_figure(table_csv: str):
-    """Fig. 2B: the leading period (first in Sharkovskii's order) of each point's cycles."""
+    """Fig. 2B: the leading period (first in Sharkovskii's order) of each point's cycles.
+
+    Left: this pipeline's orbits; right: the paper's table II
+    (:data:`filsim.tables.PAPER_TABLE2`), on the same axes, so that the two
+    can be compared point by point.
+    """
     import csv as _csv
 
     from .cycles import leading_period
+    from .tables import PAPER_TABLE2
 
     with open(table_csv) as stream:
         rows = list(_csv.reader(stream))
     sigmas = [float(h.split("=")[1]) for h in rows[0][1:]]
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    ours = {}
     for row in rows[1:]:
-        mubar = float(row[0])
         for sigma, cell in zip(sigmas, row[1:], strict=True):
             periods = [int(p) for p in cell.split(",")] if cell not in ("-", "") else []
+            ours[(float(row[0]), sigma)] = periods
+    paper = {key: list(value[0]) for key, value in PAPER_TABLE2.items()}
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    for ax, cells, title in (
+        (axes[0], ours, "this pipeline (relative residual <= 1e-9)"),
+        (axes[1], paper, "paper, table II (residual 2e-2)"),
+    ):
+        for (mubar, sigma), periods in cells.items():
             lead = leading_period(periods)
             if lead == 0:
                 ax.scatter(mubar, sigma, marker="x", c="0.6", s=40)
                 continue
             ax.scatter(mubar, sigma, s=90, c="tab:purple" if lead == 3 else "tab:blue")
             ax.annotate(str(lead), (mubar, sigma), ha="center", va="center", fontsize=7, color="w")
-    ax.set_xscale("log")
-    ax.set_xlabel(r"$\bar\mu$")
-    ax.set_ylabel(r"$\sigma$")
-    ax.set_title("leading period in Sharkovskii's order (fig. 2B); x: no orbit converged")
-    ax.grid(True, which="both", alpha=0.3)
+        ax.set_xscale("log")
+        ax.set_xlabel(r"$\bar\mu$")
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel(r"$\sigma$")
+    fig.suptitle("leading period in Sharkovskii's order (fig. 2B); x: no orbit converged")
     fig.tight_layout()
     return fig
 

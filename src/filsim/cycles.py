@@ -1615,7 +1615,16 @@ def find_cycles(
                 f"{s} shooting points per period next")  # fmt: skip
             if first.residual_norm < 1e-3:
                 # continue from its iterate: the inner points are its images
-                again = solve(fmap, first.z_star, seed.period, seed.index, n_shoot=seed.period * s)
+                # without the coarse map: its own error, amplified over the segments,
+                # is above this residual at large mubar and would lead Newton away
+                again = solve(
+                    fmap,
+                    first.z_star,
+                    seed.period,
+                    seed.index,
+                    n_shoot=seed.period * s,
+                    coarse_map=None,
+                )
                 results.append(_with_work_of(again, first))
                 _report(say, results[-1], inner)
                 continue

@@ -1606,11 +1606,17 @@ def find_cycles(
                     jvp_map=jac.with_steps_per_period(1) if jac is not None else None,
                     relax_periods=relax_periods,
                 )
-                first = _with_work_of(relaxed, first)
-                if first.success:
-                    results.append(first)
-                    _report(say, first, "period-end shooting, relaxed")
+                if relaxed.success:
+                    results.append(_with_work_of(relaxed, first))
+                    _report(say, results[-1], "period-end shooting, relaxed")
                     continue
+                # go on from the better of the two iterates, with the work of both
+                better, other = (
+                    (relaxed, first)
+                    if relaxed.residual_norm < first.residual_norm
+                    else (first, relaxed)
+                )
+                first = _with_work_of(better, other)
             say(f"    period-end shooting: residual {first.residual_norm:.3g}; "
                 f"{s} shooting points per period next")  # fmt: skip
             if first.residual_norm < 1e-3:

@@ -894,6 +894,14 @@ def segment_starts(segments) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(segments)[:-1]]).astype(int)
 
 
+def _chain_points(fmap, z0, segments) -> np.ndarray:
+    """Shooting points ``(m, n)`` from ``z0``: each the image of the one before over its segment."""
+    pts = [np.asarray(z0, dtype=np.float64).ravel().copy()]
+    for q, o in zip(segments[:-1], segment_starts(segments), strict=False):
+        pts.append(fmap.step(pts[-1], q, start=int(o)))
+    return np.stack(pts)
+
+
 def _steps_per_period(fmap) -> int:
     return int(getattr(fmap, "steps_per_period", 1))
 
@@ -1190,13 +1198,10 @@ def periodic_orbit(
     if guess.ndim == 1:
         m = 1 if n_shoot is None else int(n_shoot)
         segments = segment_lengths(n_steps, m)
-        pts = [guess.ravel().copy()]
         try:
-            for q, o in zip(segments[:-1], segment_starts(segments), strict=False):
-                pts.append(fmap.step(pts[-1], q, start=int(o)))
+            pts = _chain_points(fmap, guess, segments)
         except MAP_ERRORS as err:
             return _failed(guess, p, f"could not build shooting points: {err}", seed_index, start)
-        pts = np.stack(pts)
     elif guess.ndim == 2:
         pts = guess.copy()
         m = pts.shape[0]
@@ -1210,14 +1215,10 @@ def periodic_orbit(
     def relaxer(the_map):
         if relax_periods <= 0:
             return None
-        offsets = segment_starts(segments)
 
         def relax(flat):
             first = the_map.step(flat[:size], int(relax_periods) * n_steps, start=0)
-            pts = [first]
-            for q, o in zip(segments[:-1], offsets, strict=False):
-                pts.append(the_map.step(pts[-1], q, start=int(o)))
-            return np.concatenate(pts)
+            return _chain_points(the_map, first, segments).ravel()
 
         return relax
 
@@ -1559,6 +1560,19 @@ def find_cycles(
             **options,
         )
 
+    def at_period_ends(the_map):
+        return the_map.with_steps_per_period(1) if the_map is not None else None
+
+    def period_end(guess, seed, **extra):
+        """The seed solved with shooting points at period ends only."""
+        options = {
+            "max_iter": first_iter,
+            "coarse_map": at_period_ends(solver.get("coarse_map")),
+            "jvp_map": at_period_ends(solver.get("jvp_map")),
+            **extra,
+        }
+        return solve(at_period_ends(fmap), guess, seed.period, seed.index, **options)
+
     inner = f"{s} points per period" if s > 1 else ""
     for k, seed in enumerate(seeds):
         say(f"[{k + 1}/{len(seeds)}] period {seed.period} from strobe {seed.index} "
@@ -1576,16 +1590,7 @@ def find_cycles(
             # the period, which the buckling half amplifies and the stretching
             # half contracts again, make the linear model poor (ratio ~ -1e6
             # for the full step) and the trust region crawls
-            coarse, jac = solver.get("coarse_map"), solver.get("jvp_map")
-            first = solve(
-                fmap.with_steps_per_period(1),
-                period_guess,
-                seed.period,
-                seed.index,
-                max_iter=first_iter,
-                coarse_map=coarse.with_steps_per_period(1) if coarse is not None else None,
-                jvp_map=jac.with_steps_per_period(1) if jac is not None else None,
-            )
+            first = period_end(period_guess, seed)
             if first.success:
                 results.append(first)
                 _report(say, first, "period-end shooting")
@@ -1596,15 +1601,8 @@ def find_cycles(
                     "turns")  # fmt: skip
                 # from the seed, not from that iterate: where Newton crawled it can
                 # end beside an unstable direction that the relaxation amplifies
-                relaxed = solve(
-                    fmap.with_steps_per_period(1),
-                    period_guess,
-                    seed.period,
-                    seed.index,
-                    max_iter=first_iter,
-                    coarse_map=None,
-                    jvp_map=jac.with_steps_per_period(1) if jac is not None else None,
-                    relax_periods=relax_periods,
+                relaxed = period_end(
+                    period_guess, seed, coarse_map=None, relax_periods=relax_periods
                 )
                 if relaxed.success:
                     results.append(_with_work_of(relaxed, first))

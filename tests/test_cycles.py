@@ -9,6 +9,7 @@ finite-difference Jacobian.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -29,6 +30,7 @@ from filsim.cycles import (
     leading_period,
     minimal_period,
     newton_krylov_hookstep,
+    newton_picard,
     periodic_orbit,
     recurrence_seeds,
     same_orbit,
@@ -235,6 +237,144 @@ def test_relaxed_trial_points_converge_a_slow_curved_fixed_point():
     assert res.history[-1] < 1e-12 < plain.history[-1]
     assert np.abs(res.z_star).max() < 1e-10
     assert len([h for h in res.history if h > 1e-12]) <= 6
+
+
+def test_newton_picard_converges_the_slow_curved_fixed_point():
+    """Newton on the slow direction (exact: s -> (1 - eps) s is linear) and the map's
+    own contraction (0.3) on the fast one. Full steps along the slow direction leave a
+    fast residual 0.7 s^2 above the slow one eps s removed (the curvature), so no
+    step lowers |F| for a while; taking the step all the same (below ``max_growth``)
+    lets the contraction damp it, and |F| falls by the fast multiplier 0.3 per
+    iteration down to round-off. With a strict decrease test it crawls."""
+    fmap = slow_curved_map()
+    x0 = np.array([0.1, 0.01])
+    res = newton_picard(fmap, x0, 1, tol=0.0, max_iter=40, n_basis=1)
+    h = np.array(res.history)
+    assert np.abs(res.x).max() < 1e-15
+    assert h[-1] < 1e-17
+    assert max(h) <= 100 * h[0]
+    ratios = h[-10:] / h[-11:-1]
+    assert ratios == pytest.approx(0.3, rel=1e-3)
+    strict = newton_picard(fmap, x0, 1, tol=0.0, max_iter=40, n_basis=1, max_growth=1.0)
+    assert strict.history[-1] > 1e6 * h[-1]
+
+
+def unstable_linear_quadratic_map(n=30, seed=3):
+    """``f(x) = x* + A (x - x*) + 0.5 |x - x*|^2 b`` on R^n with known multipliers
+    (eigenvalues of A): 1.8 (unstable), 0.995 (slow), -0.9, then 0.4 ... 0.05."""
+    rng = np.random.default_rng(seed)
+    lam = np.concatenate([[1.8, 0.995, -0.9], np.linspace(0.4, 0.05, n - 3)])
+    q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    a = q @ np.diag(lam) @ q.T
+    x_star = rng.standard_normal(n)
+    b = rng.standard_normal(n) / math.sqrt(n)
+
+    def f(x):
+        d = x - x_star
+        return x_star + a @ d + 0.5 * (d @ d) * b
+
+    def df(x, v):
+        return a @ v + ((x - x_star) @ v) * b
+
+    return IteratedMap(f, df), x_star, lam
+
+
+def test_newton_picard_handles_an_unstable_and_a_slow_direction():
+    """With the 3 dominant directions (1.8, 0.995, -0.9) in the Newton part (ARPACK,
+    n = 30 > the dense limit) the rest is the flow's contraction, whose spectral radius
+    0.4 bounds the ratio of successive residuals near the fixed point; the plain fixed
+    point iteration diverges along 1.8."""
+    fmap, x_star, lam = unstable_linear_quadratic_map()
+    x0 = x_star + 1e-2 * np.random.default_rng(0).standard_normal(x_star.size)
+    res = newton_picard(fmap, x0, 1, tol=1e-13, max_iter=40, n_basis=3)
+    assert res.success, res.message
+    assert np.linalg.norm(res.x - x_star) <= 1e-11 * np.linalg.norm(x_star)
+    h = np.array(res.history)
+    tail = h[2:] / h[1:-1]
+    assert tail.max() <= 0.4 * 1.25, tail  # 25 % over the radius: the basis is approximate
+    assert np.linalg.norm(fmap.step(x0, 20) - x_star) > 1.0  # fixed-point iteration escapes
+
+
+def test_newton_picard_converges_onto_a_family_of_fixed_points():
+    """(x0, x1) -> (x0, 0.5 x1): every (c, 0) is fixed, multiplier exactly 1 along the
+    family. I - S is singular there; the least-squares step keeps x0 and converges."""
+    fmap = IteratedMap(
+        lambda x: np.array([x[0], 0.5 * x[1]]), lambda x, v: np.array([v[0], 0.5 * v[1]])
+    )
+    res = newton_picard(fmap, np.array([0.3, 0.2]), 1, tol=1e-14, n_basis=2)
+    assert res.success, res.message
+    assert res.n_iter == 1  # the map is linear: one Newton step
+    assert res.x[0] == pytest.approx(0.3, abs=1e-14)
+    assert abs(res.x[1]) <= 1e-14
+
+
+@dataclasses.dataclass(frozen=True)
+class _HalfPeriodMap:
+    """A map given by its half-period step ``half`` (two steps per period), as
+    find_cycles sees :class:`ShapeMap` with ``steps_per_period = 2``."""
+
+    half: IteratedMap
+    steps_per_period: int = 2
+    has_jvp: bool = True
+    fd_noise: float = 1e-16
+
+    def with_steps_per_period(self, steps):
+        if steps == 2:
+            return self
+        return IteratedMap(lambda x: self.half.step(x, 2), lambda x, v: self.half.jvp(x, v, 2))
+
+    def step(self, x, n=1, start=0):
+        return self.half.step(x, n)
+
+    def jvp(self, x, v, n=1, start=0):
+        return self.half.jvp(x, v, n)
+
+    def difference(self, a, b):
+        return self.half.difference(a, b)
+
+    def normalize(self, x):
+        return self.half.normalize(x)
+
+
+def test_find_cycles_hands_a_stalled_period_end_stage_to_newton_picard():
+    """The slow curved map (centred at (1, 1), so that relative residuals mean something)
+    at half steps: the period-end hookstep (3 iterations) does not converge;
+    Newton-Picard from its iterate does, and the result carries the work of both
+    stages."""
+    base, centre = slow_curved_map(eps=5e-4), np.array([1.0, 1.0])
+    fmap = _HalfPeriodMap(
+        IteratedMap(
+            lambda x: centre + base.func(x - centre), lambda x, v: base.derivative(x - centre, v)
+        )
+    )
+    period_map = fmap.with_steps_per_period(1)
+    states = [centre + np.array([0.1, 0.01])]
+    for _ in range(30):
+        states.append(period_map.step(states[-1]))
+    results, unique = find_cycles(
+        fmap,
+        np.array(states),
+        1,
+        1.0,
+        max_per_period=1,
+        tol=1e-12,
+        floquet=2,
+        first_iter=3,
+        picard_iter=30,
+        picard_basis=1,
+    )
+    assert len(results) == 1 and len(unique) == 1
+    r = results[0]
+    assert r.success, r.message
+    assert "Newton-Picard" in r.message
+    assert np.abs(r.z_star - centre).max() < 1e-10
+    assert r.n_iter > 3  # the period-end stage's 3 iterations are counted
+    # multipliers of the period map (two half steps): (1 - eps)^2 and 0.3^2
+    assert sorted(np.abs(r.floquet)) == pytest.approx([0.09, (1 - 5e-4) ** 2], rel=1e-9)
+    without, _ = find_cycles(
+        fmap, np.array(states), 1, 1.0, max_per_period=1, tol=1e-12, floquet=0, first_iter=3
+    )
+    assert "Newton-Picard" not in without[0].message
 
 
 def test_newton_gives_up_when_the_residual_stalls():
@@ -771,3 +911,30 @@ def test_find_cycles_with_points_inside_the_period(straight_map, rng):
     )
     assert inner[0].success and inner[0].shooting_points.shape == (4, quarter.size)
     assert same_orbit(unique[0].orbit, unique_inner[0].orbit, 1e-6, quarter.difference)
+
+
+def test_find_cycles_polishes_a_near_miss_with_the_accurate_jacobian():
+    """A period-end stage on a wrong Jacobian (derivative 1.18x too large: Newton
+    converges linearly, ratio ~0.15) stops after 6 iterations at 2e-8, within 100x of
+    tol; ``polish_iter`` more iterations with the map's own derivative finish it
+    quadratically at period ends, instead of going on to the inner shooting points."""
+
+    def half(scale):
+        return IteratedMap(
+            lambda x: 1.0 + 0.5 * (x - 1.0) + 0.4 * (x - 1.0) ** 2,
+            lambda x, v: scale * (0.5 + 0.8 * (x - 1.0)) * v,
+        )
+
+    fmap, wrong = _HalfPeriodMap(half(1.0)), _HalfPeriodMap(half(1.18))
+    states = np.array([[1.0 + 2e-3], [1.0 + 2e-3]])
+    options = dict(max_per_period=1, tol=1e-9, floquet=0, first_iter=6, jvp_map=wrong)
+    lines_plain, lines = [], []
+    plain, _ = find_cycles(fmap, states, 1, 1.0, **options, progress=lines_plain.append)
+    polished, _ = find_cycles(fmap, states, 1, 1.0, **options, polish_iter=2, progress=lines.append)
+    assert any("2 shooting points per period next" in line for line in lines_plain)
+    r = polished[0]
+    assert r.success, r.message
+    assert any("polished" in line for line in lines)
+    assert not any("shooting points per period next" in line for line in lines)
+    assert r.residual_norm < 1e-14 < plain[0].residual_norm
+    assert r.n_iter <= 6 + 2

@@ -17,8 +17,8 @@ What is asserted:
   follows the 2-D run.
 
 :func:`out_of_plane_growth` is the analysis helper for the 3-D stability
-question (the numbers for the paper's points are in the task report; a
-cheap case is asserted here).
+question (at the paper's points it costs minutes per point, too slow for a
+test; a cheap case is asserted here).
 """
 
 from __future__ import annotations

@@ -222,7 +222,11 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     the Jacobian-vector products of the accurate Newton stage; None: ``rtol``),
     ``stall_iter`` (give up a seed whose residual fell less than 2x in that many
     iterations; 0: never), ``relax_periods`` (turns of the map applied to each
-    trial point when a period-end stage is retried; 0: no retry).
+    trial point when a period-end stage is retried; 0: no retry),
+    ``polish_iter`` (iterations with the accurate map's Jacobian for a
+    period-end stage that ends within 100x of ``tol``; 0: none),
+    ``picard_iter``/``picard_basis`` (Newton–Picard iterations and dominant
+    directions for a period-end stage that ends below 1e-3; 0: none).
     """
     import numpy as np
 
@@ -259,6 +263,9 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         progress=lambda line: print(line, flush=True),
         first_iter=int(params.get("first_iter", 5)),
         relax_periods=int(params.get("relax_periods", 0)),
+        picard_iter=int(params.get("picard_iter", 0)),
+        picard_basis=int(params.get("picard_basis", 6)),
+        polish_iter=int(params.get("polish_iter", 0)),
     )
     attrs = scene_attrs(scene)
     attrs.update({f"cycles.param.{k}": v for k, v in params.items()})

@@ -108,6 +108,11 @@ properties:
           jvp_rtol: {type: [number, "null"], exclusiveMinimum: 0, default: null}
           stall_iter: {type: integer, minimum: 0, default: 0}
           relax_periods: {type: integer, minimum: 0, default: 0}
+          # no defaults: a key left out keeps the params (and the results) of
+          # searches made before it existed
+          polish_iter: {type: integer, minimum: 0}
+          picard_iter: {type: integer, minimum: 0}
+          picard_basis: {type: integer, minimum: 1}
           divisor_margin: {type: number, minimum: 0, default: 0.0}
           first_iter: {type: integer, minimum: 0, default: 5}
       orbit_point:

@@ -144,6 +144,12 @@ cycles:
     relax_periods: 5      # a period-end stage that ends below 1e-3 is retried with each trial
                           # point mapped 5 times around the orbit (converges stable orbits
                           # with a multiplier near 1, where Newton alone crawls)
+    # Two further stages, off here so that the stored cycle results stay those of
+    # the table in the README; switching them on reruns the cycle stage:
+    # polish_iter: 2      # a period-end stage that ends within 100x of tol gets 2 iterations
+                          # with the accurate map's Jacobian (the linear tail of the 1e-8 one)
+    # picard_iter: 20     # then, below 1e-3: Newton-Picard iterations (Newton on the dominant
+    # picard_basis: 6     # 6 Floquet directions, the flow's contraction on the rest)
     steps_per_period: 4   # shooting points per period (T/4 apart): one period amplifies
                           # perturbations by up to 1e9 at large mubar, and so the integrator's
                           # error; a quarter period by roughly its 4th root

@@ -42,6 +42,31 @@ def test_config_files_pass_schema():
         validate(cfg, str(schema))
 
 
+def test_optional_cycle_stages_validate_and_stay_absent_when_left_out():
+    """The commented-out Newton-Picard and polish keys of config.yaml validate when
+    switched on, bad values are rejected, and left out they get no default (so the
+    cycle jobs' params, and their results, stay those of the run without them)."""
+    import copy
+
+    import yaml
+    from snakemake.exceptions import WorkflowError
+    from snakemake.utils import validate
+
+    schema = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
+    text = (ROOT / "config" / "config.yaml").read_text()
+    cfg = yaml.safe_load(text)
+    validate(cfg, schema)
+    assert not {"polish_iter", "picard_iter", "picard_basis"} & set(cfg["cycles"]["search"])
+    on = copy.deepcopy(cfg)
+    for key in ("polish_iter", "picard_iter", "picard_basis"):
+        line = next(li for li in text.splitlines() if li.strip().startswith(f"# {key}:"))
+        on["cycles"]["search"][key] = int(line.split(":")[1].split("#")[0])
+    validate(on, schema)
+    on["cycles"]["search"]["picard_basis"] = 0
+    with pytest.raises(WorkflowError):
+        validate(on, schema)
+
+
 def test_bad_config_value_is_named(tmp_path):
     project = _copy_project(tmp_path)
     bad = project / "config" / "bad.yaml"

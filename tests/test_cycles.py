@@ -604,8 +604,10 @@ def test_table2_comparison_with_the_paper(tmp_path):
     found = [r for r in found if r.success]
     assert {bool(np.max(np.abs(r.floquet)) < 1) for r in found} >= {True}
     failed = periodic_orbit(IteratedMap(lambda x: x + 1.0), np.array([0.3]), 1, max_iter=3)
+    # a period-2 attempt that stopped at 1e-4: not ours, but inside the paper's 2e-2
+    near = dataclasses.replace(failed, residual_norm=1e-4, period=2, solved_period=2)
     path = write_dataset(
-        cycles_dataset(found + [failed], {"derived.mubar": 1.67e6, "flow.sigma": 1.0}),
+        cycles_dataset(found + [failed, near], {"derived.mubar": 1.67e6, "flow.sigma": 1.0}),
         tmp_path / "c.nc",
     )
     (row,) = table2_comparison([path], p_max=3)
@@ -613,7 +615,9 @@ def test_table2_comparison_with_the_paper(tmp_path):
     assert row["ours"] == "3" and row["ours_stable"] == "3"
     assert row["confirmed"] == "3" and row["not_found"] == "1 2"
     assert row["not_searched"] == "4 5 7 9 22 44" and row["new"] == "-"
-    assert row["seeds"] == len(found) + 1 and row["converged"] == len(found)
+    assert row["seeds"] == len(found) + 2 and row["converged"] == len(found)
+    assert failed.residual_norm > 2e-2
+    assert row["near_paper_tol"] == "2" and row["best_failed_residual"] == 1e-4
     # the starred cells of the paper keep their star; every grid cell is in the table
     write_dataset(
         cycles_dataset([failed], {"derived.mubar": 3.35e7, "flow.sigma": 0.75}), tmp_path / "d.nc"

@@ -175,6 +175,10 @@ def _join(periods) -> str:
     return " ".join(str(p) for p in periods) if len(periods) else "-"
 
 
+# the relative residual at which the paper's solver accepted an orbit
+PAPER_ACCEPT = 2e-2
+
+
 def table2_comparison(cycle_files, p_max: int) -> list[dict]:
     """Our table II against the paper's, one row per (mubar, sigma).
 
@@ -183,7 +187,11 @@ def table2_comparison(cycle_files, p_max: int) -> list[dict]:
     paper's periods we confirm; the paper's periods up to ``p_max`` (the
     longest we searched) that we did not find; the paper's longer ones (not
     searched); periods we found that the paper does not list; the seeds
-    tried and how many converged.
+    tried and how many converged; ``near_paper_tol``: the solved periods of
+    attempts that did not reach our tolerance but ended below the paper's
+    acceptance, a relative residual of ``PAPER_ACCEPT`` = 2e-2 (such an
+    attempt would have counted as an orbit there), and the smallest
+    residual of a failed attempt.
     """
     from .cycles import sharkovskii_sorted
     from .io import read_dataset
@@ -201,6 +209,10 @@ def table2_comparison(cycle_files, p_max: int) -> list[dict]:
             mult = mult[np.isfinite(mult)]
             if mult.size and float(np.max(np.abs(mult))) < 1.0:
                 stable.add(int(periods[k]))
+        residual = ds["residual"].values
+        solved = ds["solved_period"].values if "solved_period" in ds else periods
+        failed = ~ok & np.isfinite(residual)
+        near = sorted({int(q) for q in solved[failed & (residual <= PAPER_ACCEPT)]})
         cell = _paper_cell(mubar, sigma)
         paper = cell[0] if cell else ()
         searched = [p for p in paper if p <= p_max]
@@ -217,6 +229,8 @@ def table2_comparison(cycle_files, p_max: int) -> list[dict]:
                 "new": _join([p for p in ours if p not in paper]),
                 "seeds": int(ok.size),
                 "converged": int(ok.sum()),
+                "near_paper_tol": _join(near),
+                "best_failed_residual": float(residual[failed].min()) if failed.any() else "-",
             }
         )
     rows.sort(key=lambda r: (r["mubar"], r["sigma"]))

@@ -237,11 +237,14 @@ def advance(
         # inner loops); zero coefficients are skipped
         for s in range(n_stages):
             if new_f[s]:
-                y_stage[:] = y
+                for k in range(n):
+                    y_stage[k] = y[k]
                 for j in range(s):
                     coef = a[s, j]
                     if coef != 0.0:
-                        y_stage += coef * stages[j]
+                        prev = stages[j]
+                        for k in range(n):
+                            y_stage[k] += coef * prev[k]
                 rhs(t + alpha[s] * h_try, y_stage, fparams, iparams, f_stage)
                 counters[C_RHS] += 1
             row = stages[s]

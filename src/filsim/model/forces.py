@@ -69,6 +69,15 @@ def elastic_forces(positions, n_beads, dim, k_bend, k_stretch, rest_length, forc
 
     Implements minus the gradient of ``H_B + H_S`` (module docstring).
     """
+    # inlined with the dimension as a constant, so the component loops unroll
+    if dim == 2:
+        _elastic_forces_body(positions, n_beads, 2, k_bend, k_stretch, rest_length, forces)
+    else:
+        _elastic_forces_body(positions, n_beads, dim, k_bend, k_stretch, rest_length, forces)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _elastic_forces_body(positions, n_beads, dim, k_bend, k_stretch, rest_length, forces):
     unit_bonds = np.empty((n_beads - 1, dim))
     bond_lengths = np.empty(n_beads - 1)
     bond_geometry(positions, n_beads, dim, unit_bonds, bond_lengths)

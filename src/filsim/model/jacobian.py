@@ -58,8 +58,17 @@ def half_bandwidth(dim: int) -> int:
 @njit(cache=True, error_model="numpy")
 def jacobian_band(t, positions, fparams, iparams, jac):
     """Write ``df/dR`` of :func:`filsim.model.rhs.rhs` into band storage ``jac``."""
+    # the body is inlined with the dimension as a constant, so that the
+    # small per-bead loops over components unroll
+    if iparams[I_DIM] == 2:
+        _jacobian_band_body(t, positions, fparams, iparams, jac, 2)
+    else:
+        _jacobian_band_body(t, positions, fparams, iparams, jac, 3)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _jacobian_band_body(t, positions, fparams, iparams, jac, dim):
     n_beads = iparams[I_NBEADS]
-    dim = iparams[I_DIM]
     half = 3 * dim - 1
     n = n_beads * dim
     for r in range(n):

@@ -245,3 +245,16 @@ def test_jacobian_of_shear_is_the_shear_rate(make_scene):
     for i in range(N_BEADS):
         expected[2 * i, 2 * i + 1] = gdot
     np.testing.assert_allclose(diff, expected, rtol=0, atol=1e-12 * np.abs(band_none).max())
+
+
+@pytest.mark.parametrize("half", [2, 5, 8])
+@pytest.mark.parametrize("n", [1, 3, 10, 11, 12, 17, 40])
+def test_band_matvec_matches_dense_product(rng, half, n):
+    # the filament's bandwidths (5, 8) take an unrolled path with separate edge rows
+    from filsim.tangent import _band_matvec
+
+    jac = rng.standard_normal((n, 2 * half + 1))
+    x = rng.standard_normal(n)
+    out = np.full(n, np.nan)
+    _band_matvec(jac, x, out, n, half)
+    np.testing.assert_allclose(out, band_to_dense(jac, n, half) @ x, rtol=1e-13, atol=1e-13)

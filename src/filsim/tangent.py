@@ -95,13 +95,37 @@ class TangentError(RuntimeError):
 @njit(cache=True, error_model="numpy")
 def _band_matvec(jac, x, out, n, half):
     """Write ``out = A x`` for the band matrix ``A`` stored in ``jac`` (filsim.model.jacobian)."""
-    for r in range(n):
-        lo = max(0, r - half)
-        hi = min(n - 1, r + half)
+    # the filament's bandwidths get loops with constant bounds, which unroll
+    if half == 5:
+        _band_matvec_body(jac, x, out, n, 5)
+    elif half == 8:
+        _band_matvec_body(jac, x, out, n, 8)
+    else:
+        _band_matvec_body(jac, x, out, n, half)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _band_matvec_body(jac, x, out, n, half):
+    # interior rows have the full band; the same summation order as the edges
+    for r in range(half, n - half):
         acc = 0.0
-        for col in range(lo, hi + 1):
-            acc += jac[r, half + col - r] * x[col]
+        for k in range(2 * half + 1):
+            acc += jac[r, k] * x[r - half + k]
         out[r] = acc
+    for r in range(min(half, n)):
+        _band_row_product(jac, x, out, n, half, r)
+    for r in range(max(half, n - half), n):
+        _band_row_product(jac, x, out, n, half, r)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _band_row_product(jac, x, out, n, half, r):
+    lo = max(0, r - half)
+    hi = min(n - 1, r + half)
+    acc = 0.0
+    for col in range(lo, hi + 1):
+        acc += jac[r, half + col - r] * x[col]
+    out[r] = acc
 
 
 @njit(cache=True, error_model="numpy")

@@ -161,10 +161,10 @@ cycles:
                           # the last iterations converge linearly instead of quadratically;
                           # Floquet multipliers use rtol (at 1e-8 the leading one is 3e-3 off)
   orbit_point:            # fig. 3A-B. The paper draws a period-3 orbit at sigma 1, mubar 1.67e6;
-    sigma: 0.75           # at N = 256 every period-3 solve there that converged (5 seeds) landed
-    mubar: 3.35e+5        # on a buckled period-1 orbit (multiplier 1.016), while here a stable
-                          # period-3 orbit converges to 2e-11 (multipliers 0.955, 0.861, ...),
-                          # the one fig. 3C shows in Theta
+    sigma: 0.75           # at N = 256 every period-3 solve there that converged (9 of 10 seeds
+    mubar: 3.35e+5        # from two runs) landed on a buckled period-1 orbit (multiplier 1.016),
+                          # while here a stable period-3 orbit converges to 1.6e-10 (multipliers
+                          # 0.955, 0.861, ...), the one fig. 3C shows in Theta
 
 # Local vs non-local (Rotne-Prager) drag at a few points (the paper's comparison).
 drag_comparison:

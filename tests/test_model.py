@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from filsim.integrate.banded import band_matvec
 from filsim.model.forces import elastic_energy, elastic_forces
 from filsim.model.jacobian import band_to_dense, half_bandwidth, jacobian_band
 from filsim.model.rhs import (
@@ -251,10 +252,8 @@ def test_jacobian_of_shear_is_the_shear_rate(make_scene):
 @pytest.mark.parametrize("n", [1, 3, 10, 11, 12, 17, 40])
 def test_band_matvec_matches_dense_product(rng, half, n):
     # the filament's bandwidths (5, 8) take an unrolled path with separate edge rows
-    from filsim.tangent import _band_matvec
-
     jac = rng.standard_normal((n, 2 * half + 1))
     x = rng.standard_normal(n)
     out = np.full(n, np.nan)
-    _band_matvec(jac, x, out, n, half)
+    band_matvec(jac, x, out, n, half)
     np.testing.assert_allclose(out, band_to_dense(jac, n, half) @ x, rtol=1e-13, atol=1e-13)

@@ -71,7 +71,7 @@ from .integrate._common import (
     min_step,
     step_factor,
 )
-from .integrate.banded import PIVOT_THRESHOLD, band_lu, band_solve
+from .integrate.banded import PIVOT_THRESHOLD, band_lu, band_matvec, band_solve
 from .integrate.rosenbrock import TABLEAUS
 from .model.jacobian import jacobian_band
 from .model.rhs import I_DIM, P_REST, rhs, rhs_time_derivative
@@ -90,42 +90,6 @@ TANGENT_METHODS = tuple(sorted(TABLEAUS))
 
 class TangentError(RuntimeError):
     """The tangent integration failed (the same failures as :class:`SimulationError`)."""
-
-
-@njit(cache=True, error_model="numpy")
-def _band_matvec(jac, x, out, n, half):
-    """Write ``out = A x`` for the band matrix ``A`` stored in ``jac`` (filsim.model.jacobian)."""
-    # the filament's bandwidths get loops with constant bounds, which unroll
-    if half == 5:
-        _band_matvec_body(jac, x, out, n, 5)
-    elif half == 8:
-        _band_matvec_body(jac, x, out, n, 8)
-    else:
-        _band_matvec_body(jac, x, out, n, half)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _band_matvec_body(jac, x, out, n, half):
-    # interior rows have the full band; the same summation order as the edges
-    for r in range(half, n - half):
-        acc = 0.0
-        for k in range(2 * half + 1):
-            acc += jac[r, k] * x[r - half + k]
-        out[r] = acc
-    for r in range(min(half, n)):
-        _band_row_product(jac, x, out, n, half, r)
-    for r in range(max(half, n - half), n):
-        _band_row_product(jac, x, out, n, half, r)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _band_row_product(jac, x, out, n, half, r):
-    lo = max(0, r - half)
-    hi = min(n - 1, r + half)
-    acc = 0.0
-    for col in range(lo, hi + 1):
-        acc += jac[r, half + col - r] * x[col]
-    out[r] = acc
 
 
 @njit(cache=True, error_model="numpy")
@@ -292,9 +256,9 @@ def tangent_advance(
                             for j in range(s):
                                 acc += a[s, j] * d_stages[j, k]
                             d_state[k] = acc
-                        _band_matvec(jac_stages[s], d_state, j_dy, n, half)
-                    _band_matvec(jac_plus, stages[s], hess_plus, n, half)
-                    _band_matvec(jac_minus, stages[s], hess_minus, n, half)
+                        band_matvec(jac_stages[s], d_state, j_dy, n, half)
+                    band_matvec(jac_plus, stages[s], hess_plus, n, half)
+                    band_matvec(jac_minus, stages[s], hess_minus, n, half)
                     for k in range(n):
                         acc = j_dy[k] + h_try * gamma_sum[s] * d_time[k]
                         acc += (hess_plus[k] - hess_minus[k]) / (2.0 * eps)

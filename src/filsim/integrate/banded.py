@@ -1,4 +1,4 @@
-"""Banded LU factorisation with threshold partial pivoting, and the matching solve.
+"""Banded LU with threshold partial pivoting, the matching solve, and the band product.
 
 Storage is row-major with a fixed diagonal offset: ``ab[r, kl + c - r]``
 holds ``A[r, c]``. Row interchanges can let the upper bandwidth of U grow
@@ -93,3 +93,40 @@ def band_solve(ab, n, kl, pivots, row_end, rhs):
         for j in range(k + 1, row_end[k] + 1):
             acc -= ab[k, kl + j - k] * rhs[j]
         rhs[k] = acc * ab[k, kl]
+
+
+@njit(cache=True, error_model="numpy")
+def band_matvec(jac, x, out, n, half):
+    """Write ``out = A x`` for the (n, 2 half + 1) band matrix in ``jac`` (storage of
+    :func:`filsim.model.jacobian.jacobian_band`: ``jac[r, half + c - r] = A[r, c]``)."""
+    # the filament's bandwidths get loops with constant bounds, which unroll
+    if half == 5:
+        _band_matvec_body(jac, x, out, n, 5)
+    elif half == 8:
+        _band_matvec_body(jac, x, out, n, 8)
+    else:
+        _band_matvec_body(jac, x, out, n, half)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _band_matvec_body(jac, x, out, n, half):
+    # interior rows have the full band; the same summation order as the edges
+    for r in range(half, n - half):
+        acc = 0.0
+        for k in range(2 * half + 1):
+            acc += jac[r, k] * x[r - half + k]
+        out[r] = acc
+    for r in range(min(half, n)):
+        _band_row_product(jac, x, out, n, half, r)
+    for r in range(max(half, n - half), n):
+        _band_row_product(jac, x, out, n, half, r)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _band_row_product(jac, x, out, n, half, r):
+    lo = max(0, r - half)
+    hi = min(n - 1, r + half)
+    acc = 0.0
+    for col in range(lo, hi + 1):
+        acc += jac[r, half + col - r] * x[col]
+    out[r] = acc

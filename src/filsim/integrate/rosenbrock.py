@@ -233,8 +233,8 @@ def advance(
             if h_next < min_step(t):
                 return STATUS_SINGULAR, h_next, t
             continue
-        # stage combinations as whole-vector updates (contiguous, vectorised
-        # inner loops); zero coefficients are skipped
+        # stage combinations as contiguous loops over the state (no temporary
+        # arrays); zero coefficients are skipped
         for s in range(n_stages):
             if new_f[s]:
                 for k in range(n):

@@ -69,11 +69,12 @@ def elastic_forces(positions, n_beads, dim, k_bend, k_stretch, rest_length, forc
 
     Implements minus the gradient of ``H_B + H_S`` (module docstring).
     """
-    # inlined with the dimension as a constant, so the component loops unroll
+    # inlined with the dimension (2 or 3, as the scene allows) as a constant,
+    # so the component loops unroll
     if dim == 2:
         _elastic_forces_body(positions, n_beads, 2, k_bend, k_stretch, rest_length, forces)
     else:
-        _elastic_forces_body(positions, n_beads, dim, k_bend, k_stretch, rest_length, forces)
+        _elastic_forces_body(positions, n_beads, 3, k_bend, k_stretch, rest_length, forces)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -375,6 +375,23 @@ def test_find_cycles_hands_a_stalled_period_end_stage_to_newton_picard():
         fmap, np.array(states), 1, 1.0, max_per_period=1, tol=1e-12, floquet=0, first_iter=3
     )
     assert "Newton-Picard" not in without[0].message
+    # a Newton-Picard stage that fails is reported in the log too, with its residual
+    lines = []
+    short, _ = find_cycles(
+        fmap,
+        np.array(states),
+        1,
+        1.0,
+        max_per_period=1,
+        tol=1e-12,
+        floquet=0,
+        first_iter=3,
+        picard_iter=1,
+        picard_basis=1,
+        progress=lines.append,
+    )
+    assert any(line.strip().startswith("-> failed (Newton-Picard): residual") for line in lines)
+    assert "Newton-Picard" not in short[0].message  # converged later, at the inner points
 
 
 def test_newton_gives_up_when_the_residual_stalls():

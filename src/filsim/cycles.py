@@ -1905,6 +1905,7 @@ def find_cycles(
                     results.append(polished)
                     _report(say, polished, "period-end shooting, polished")
                     continue
+                _report(say, polished, "period-end shooting, polished")
                 if polished.residual_norm < first.residual_norm:
                     first = polished
             if relax_periods > 0 and first.residual_norm < 1e-3:
@@ -1920,6 +1921,7 @@ def find_cycles(
                     results.append(_with_work_of(relaxed, first))
                     _report(say, results[-1], "period-end shooting, relaxed")
                     continue
+                _report(say, relaxed, "period-end shooting, relaxed")
                 # go on from the better of the two iterates, with the work of both
                 better, other = (
                     (relaxed, first)
@@ -1935,6 +1937,7 @@ def find_cycles(
                     results.append(_with_work_of(picard, first))
                     _report(say, results[-1], "Newton-Picard")
                     continue
+                _report(say, picard, "Newton-Picard")
                 better, other = (
                     (picard, first)
                     if picard.residual_norm < first.residual_norm

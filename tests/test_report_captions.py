@@ -13,6 +13,7 @@ import pytest
 import yaml
 from docutils import nodes
 from docutils.core import publish_doctree
+from snakemake.utils import update_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CAPTIONS = sorted((ROOT / "workflow" / "report").glob("*.rst"))
@@ -30,13 +31,6 @@ def _problems(text: str) -> list[str]:
     return marked + [line for line in stream.getvalue().splitlines() if line.strip()]
 
 
-def _merged(base: dict, over: dict) -> dict:
-    out = dict(base)
-    for key, value in over.items():
-        out[key] = _merged(base[key], value) if isinstance(value, dict) and key in base else value
-    return out
-
-
 def test_problem_detector_flags_a_broken_substitution():
     assert _problems("P(|dX_c| >= x)")
     assert not _problems("``P(|dX_c| >= x)``")
@@ -48,8 +42,8 @@ def test_caption_renders_cleanly(caption, config_name):
     base = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     config = base
     if config_name != "config.yaml":
-        # as Snakemake's --configfile: merged over config.yaml, section by section
-        config = _merged(base, yaml.safe_load((ROOT / "config" / config_name).read_text()))
+        # merged over config.yaml as Snakemake's --configfile does
+        update_config(config, yaml.safe_load((ROOT / "config" / config_name).read_text()))
     snakemake = SimpleNamespace(
         config=config, wildcards=SimpleNamespace(study="spatial", sigma="1", mubar="335000")
     )

@@ -10,6 +10,7 @@ finite-difference Jacobian.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -351,18 +352,11 @@ def test_find_cycles_hands_a_stalled_period_end_stage_to_newton_picard():
     states = [centre + np.array([0.1, 0.01])]
     for _ in range(30):
         states.append(period_map.step(states[-1]))
-    results, unique = find_cycles(
-        fmap,
-        np.array(states),
-        1,
-        1.0,
-        max_per_period=1,
-        tol=1e-12,
-        floquet=2,
-        first_iter=3,
-        picard_iter=30,
-        picard_basis=1,
+    # the same seed and period-end stage each time; only the later stages differ
+    search = functools.partial(
+        find_cycles, fmap, np.array(states), 1, 1.0, max_per_period=1, tol=1e-12, first_iter=3
     )
+    results, unique = search(floquet=2, picard_iter=30, picard_basis=1)
     assert len(results) == 1 and len(unique) == 1
     r = results[0]
     assert r.success, r.message
@@ -371,25 +365,11 @@ def test_find_cycles_hands_a_stalled_period_end_stage_to_newton_picard():
     assert r.n_iter > 3  # the period-end stage's 3 iterations are counted
     # multipliers of the period map (two half steps): (1 - eps)^2 and 0.3^2
     assert sorted(np.abs(r.floquet)) == pytest.approx([0.09, (1 - 5e-4) ** 2], rel=1e-9)
-    without, _ = find_cycles(
-        fmap, np.array(states), 1, 1.0, max_per_period=1, tol=1e-12, floquet=0, first_iter=3
-    )
+    without, _ = search(floquet=0)
     assert "Newton-Picard" not in without[0].message
     # a Newton-Picard stage that fails is reported in the log too, with its residual
     lines = []
-    short, _ = find_cycles(
-        fmap,
-        np.array(states),
-        1,
-        1.0,
-        max_per_period=1,
-        tol=1e-12,
-        floquet=0,
-        first_iter=3,
-        picard_iter=1,
-        picard_basis=1,
-        progress=lines.append,
-    )
+    short, _ = search(floquet=0, picard_iter=1, picard_basis=1, progress=lines.append)
     assert any(line.strip().startswith("-> failed (Newton-Picard): residual") for line in lines)
     assert "Newton-Picard" not in short[0].message  # converged later, at the inner points
 

@@ -39,8 +39,7 @@ def test_problem_detector_flags_a_broken_substitution():
 @pytest.mark.parametrize("config_name", ["config.yaml", "smoke.yaml"])
 @pytest.mark.parametrize("caption", CAPTIONS, ids=lambda p: p.stem)
 def test_caption_renders_cleanly(caption, config_name):
-    base = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    config = base
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     if config_name != "config.yaml":
         # merged over config.yaml as Snakemake's --configfile does
         update_config(config, yaml.safe_load((ROOT / "config" / config_name).read_text()))

@@ -16,6 +16,16 @@ partial pivoting (LAPACK ``dgbtrf``). Multipliers stay where they were
 computed and the solve applies interchanges and eliminations in the same
 order. ``row_end[r]`` records the last nonzero column of row ``r`` of U,
 and the diagonal of U is stored as its reciprocal.
+
+Why the bodies are written twice: the filament's bandwidths (5 in 2-D, 8 in
+3-D) are passed to inlined bodies as constants, and the columns (rows in the
+solve) that have the plain band (no fill from an interchange, away from the
+last ``kl`` rows) take loops with constant bounds, which LLVM unrolls; the
+rest take the general loops. Both paths do the same operations in the same
+order, so the result does not depend on which one ran. When no row was
+swapped, the forward substitution runs row by row over contiguous storage
+(each row's update sums the same products in the same order as the
+column-wise elimination).
 """
 
 from __future__ import annotations
@@ -33,6 +43,15 @@ def band_lu(ab, n, kl, ku, pivots, row_end, threshold):
     ``pivots`` (n,) int64 receives the row interchanges, ``row_end`` (n,)
     int64 the extent of each row of U (both used by :func:`band_solve`).
     """
+    if kl == 5 and ku == 5:
+        return _band_lu_body(ab, n, 5, 5, pivots, row_end, threshold)
+    if kl == 8 and ku == 8:
+        return _band_lu_body(ab, n, 8, 8, pivots, row_end, threshold)
+    return _band_lu_body(ab, n, kl, ku, pivots, row_end, threshold)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _band_lu_body(ab, n, kl, ku, pivots, row_end, threshold):
     for i in range(n):
         row_end[i] = min(i + ku, n - 1)
     for k in range(n):
@@ -64,10 +83,19 @@ def band_lu(ab, n, kl, ku, pivots, row_end, threshold):
         # reciprocal turns the back substitution's divisions into products
         ab[k, kl] = inv_pivot
         end_k = row_end[k]
-        for i in range(k + 1, last_row + 1):
-            factor = ab[i, kl + k - i] * inv_pivot
-            ab[i, kl + k - i] = factor
-            if factor != 0.0:
+        if last_row == k + kl and end_k == k + ku:
+            for d in range(1, kl + 1):
+                i = k + d
+                factor = ab[i, kl - d] * inv_pivot
+                ab[i, kl - d] = factor
+                for j in range(1, ku + 1):
+                    ab[i, kl - d + j] -= factor * ab[k, kl + j]
+                if end_k > row_end[i]:
+                    row_end[i] = end_k
+        else:
+            for i in range(k + 1, last_row + 1):
+                factor = ab[i, kl + k - i] * inv_pivot
+                ab[i, kl + k - i] = factor
                 for j in range(k + 1, end_k + 1):
                     ab[i, kl + j - i] -= factor * ab[k, kl + j - k]
                 if end_k > row_end[i]:
@@ -78,20 +106,56 @@ def band_lu(ab, n, kl, ku, pivots, row_end, threshold):
 @njit(cache=True, error_model="numpy")
 def band_solve(ab, n, kl, pivots, row_end, rhs):
     """Overwrite ``rhs`` with the solution of ``A x = rhs`` using ``band_lu``'s output."""
+    if kl == 5:
+        _band_solve_body(ab, n, 5, pivots, row_end, rhs)
+    elif kl == 8:
+        _band_solve_body(ab, n, 8, pivots, row_end, rhs)
+    else:
+        _band_solve_body(ab, n, kl, pivots, row_end, rhs)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _band_solve_body(ab, n, kl, pivots, row_end, rhs):
+    swapped = False
     for k in range(n):
-        p = pivots[k]
-        if p != k:
-            tmp = rhs[k]
-            rhs[k] = rhs[p]
-            rhs[p] = tmp
-        xk = rhs[k]
-        if xk != 0.0:
+        if pivots[k] != k:
+            swapped = True
+            break
+    if swapped:
+        for k in range(n):
+            p = pivots[k]
+            if p != k:
+                tmp = rhs[k]
+                rhs[k] = rhs[p]
+                rhs[p] = tmp
+            xk = rhs[k]
             for i in range(k + 1, min(k + kl, n - 1) + 1):
                 rhs[i] -= ab[i, kl + k - i] * xk
+    else:
+        # row i of L holds the multipliers of columns i - kl .. i - 1 in
+        # ab[i, 0 .. kl - 1]; the column-wise elimination subtracts them in
+        # that same order
+        for i in range(1, min(kl, n)):
+            acc = rhs[i]
+            for k in range(0, i):
+                acc -= ab[i, kl + k - i] * rhs[k]
+            rhs[i] = acc
+        for i in range(kl, n):
+            acc = rhs[i]
+            for c in range(kl):
+                acc -= ab[i, c] * rhs[i - kl + c]
+            rhs[i] = acc
+    # without fill, row k of U ends at k + kl (the upper bandwidth of the
+    # filament's matrices equals the lower one)
     for k in range(n - 1, -1, -1):
         acc = rhs[k]
-        for j in range(k + 1, row_end[k] + 1):
-            acc -= ab[k, kl + j - k] * rhs[j]
+        end = row_end[k]
+        if end == k + kl:
+            for j in range(1, kl + 1):
+                acc -= ab[k, kl + j] * rhs[k + j]
+        else:
+            for j in range(k + 1, end + 1):
+                acc -= ab[k, kl + j - k] * rhs[j]
         rhs[k] = acc * ab[k, kl]
 
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from filsim.integrate import METHODS, N_COUNTERS, STATUS_OK, cash_karp, rosenbrock
+from filsim.integrate import METHODS, N_COUNTERS, STATUS_OK, _common, cash_karp, rosenbrock
 from filsim.integrate._common import C_REJECTED, C_RHS, C_STEPS, STATUS_MAX_STEPS
 from filsim.model.jacobian import band_to_dense, half_bandwidth, jacobian_band
 from filsim.model.rhs import rhs
@@ -350,6 +350,42 @@ def test_adaptive_error_is_proportional_to_tolerance(method):
     assert fitted_slope(tolerances, errors) == pytest.approx(1.0, abs=0.15), errors
     # and the error stays within a modest multiple of the tolerance (|y| <= 0.7 here)
     assert np.all(errors < 10 * tolerances)
+
+
+def test_predictive_factor_follows_a_geometric_trend_of_the_error_constant():
+    """With err_n = C_n h_n^q and C_{n+1} = g C_n, Gustafsson's proposal lands on the
+    step whose error is SAFETY^q under C_{n+1} (the standard proposal would use C_n)."""
+    q = 4.0
+    c_prev, growth = 5.0e7, 1.7
+    c_now, c_next = c_prev * growth, c_prev * growth**2
+    h_prev, h_now = 1.0e-2, 9.0e-3
+    err_prev, err_now = c_prev * h_prev**q, c_now * h_now**q
+    fac = _common.predictive_factor(err_now, err_prev, h_now, h_prev, 1.0 / q)
+    assert c_next * (fac * h_now) ** q == pytest.approx(_common.SAFETY**q, rel=1e-12)
+    # a constant error constant: the two proposals agree
+    fac_flat = _common.predictive_factor(c_now * h_now**q, c_now * h_prev**q, h_now, h_prev, 0.25)
+    assert fac_flat == pytest.approx(_common.step_factor(c_now * h_now**q, 0.25), rel=1e-12)
+    # bounded like the standard proposal
+    assert _common.predictive_factor(1e-8, 1.0, 1.0, 1.0, 0.25) == _common.FAC_MAX
+    assert _common.predictive_factor(1e3, 1e-2, 1.0, 1.0, 0.25) == _common.FAC_MIN
+
+
+@pytest.mark.parametrize("method", ["rodas3", "rodas4"])
+def test_few_steps_are_rejected_on_the_paper_filament(method):
+    """Over the first period of the paper's filament (N = 256, mubar 3.35e5) the error
+    constant swings with the reversing flow and the buckling; with the predictive
+    controller 2-3 % of the steps are rejected (the standard controller alone: 8.5 %
+    for rodas4 at tolerance 5e-7)."""
+    scene = Scene().replace({"filament.mubar": 3.35e5})
+    fparams, iparams = scene.packed()
+    y = initial_positions(scene).ravel()
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    period = scene.derived().period
+    status, _, _ = METHODS[method].advance(
+        y, 0.0, period, 0.0, 5e-7, 5e-7, fparams, iparams, 10**6, counters
+    )
+    assert status == STATUS_OK
+    assert counters[C_REJECTED] <= 0.04 * counters[C_STEPS], counters
 
 
 # --------------------------------------------------------------------------

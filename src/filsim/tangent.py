@@ -59,6 +59,7 @@ from .integrate._common import (
     C_RHS,
     C_SOLVE,
     C_STEPS,
+    ERR_FLOOR,
     N_COUNTERS,
     STATUS_MAX_STEPS,
     STATUS_MESSAGES,
@@ -69,6 +70,7 @@ from .integrate._common import (
     all_finite,
     error_norm,
     min_step,
+    predictive_factor,
     step_factor,
 )
 from .integrate.banded import PIVOT_THRESHOLD, band_lu, band_matvec, band_solve
@@ -164,6 +166,10 @@ def tangent_advance(
     h_next = min(h, t1 - t0)
     attempts = 0
     need_jac = True
+    n_accepted = 0
+    h_prev = 0.0
+    en_prev = 1.0
+    rejected_last = False
     while t < t1:
         if attempts >= max_steps:
             return STATUS_MAX_STEPS, h_next, t
@@ -273,13 +279,22 @@ def tangent_advance(
                     for s in range(n_stages):
                         inc += m[s] * d_stages[s, k]
                     tangents[q, k] += inc
-            # ---- accept
+            # ---- accept (step control as in rosenbrock.advance)
+            if n_accepted > 0:
+                fac = min(fac, predictive_factor(en, en_prev, h_try, h_prev, error_exponent))
+            if rejected_last:
+                fac = min(fac, 1.0)
+            n_accepted += 1
+            h_prev = h_try
+            en_prev = max(en, ERR_FLOOR)
+            rejected_last = False
             counters[C_STEPS] += 1
             t = t1 if last else t + h_try
             y[:] = y_new
             need_jac = True
             h_next = max(h_next, h_try * fac) if last else h_try * fac
         else:
+            rejected_last = True
             counters[C_REJECTED] += 1
             h_next = h_try * min(1.0, fac)
     return STATUS_OK, h_next, t

@@ -36,6 +36,9 @@ STATUS_MESSAGES = {
 SAFETY = 0.9
 FAC_MIN = 0.2
 FAC_MAX = 5.0
+# The predictive controller's memory of the last error is kept above this, so
+# that one very accurate step does not license a large jump (Hairer's RODAS).
+ERR_FLOOR = 1e-2
 
 
 @njit(cache=True, error_model="numpy")
@@ -65,6 +68,20 @@ def step_factor(err_norm, exponent):
     if err_norm == 0.0:
         return FAC_MAX
     fac = SAFETY * err_norm ** (-exponent)
+    return min(FAC_MAX, max(FAC_MIN, fac))
+
+
+@njit(cache=True, error_model="numpy")
+def predictive_factor(err_norm, err_prev, h, h_prev, exponent):
+    """Gustafsson's predictive step multiplier after an accepted step.
+
+    Uses the last two accepted steps (``h_prev`` with error ``err_prev``,
+    ``h`` with ``err_norm``) to predict how the error constant changes
+    (Hairer & Wanner II, IV.8, eq. 8.21).
+    """
+    if err_norm == 0.0:
+        return FAC_MAX
+    fac = SAFETY * (h / h_prev) * (err_prev / err_norm**2) ** exponent
     return min(FAC_MAX, max(FAC_MIN, fac))
 
 

@@ -16,6 +16,14 @@ Each step solves, for stages ``i = 1..s``,
 and advances with ``y + sum m_i K_i``; ``sum e_i K_i`` estimates the local
 error. ``J = df/dy`` is evaluated once per accepted step; a rejected step
 refactors with the new step size but keeps ``J``.
+
+Step control: after an accepted step the new step is the smaller of the
+standard proposal ``0.9 err^(-1/q)`` and Gustafsson's predictive one, which
+also uses the previous accepted step and its error; a step that follows a
+rejection may not grow. Why: the forcing reverses the flow every half period,
+so the error constant changes along the orbit, and the standard proposal
+alone overshoots and gets 5-15 % of its steps rejected there (about 2-4 %
+with the predictive one, at the same number of accepted steps).
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ from ._common import (
     C_RHS,
     C_SOLVE,
     C_STEPS,
+    ERR_FLOOR,
     STATUS_MAX_STEPS,
     STATUS_NOT_FINITE,
     STATUS_OK,
@@ -42,6 +51,7 @@ from ._common import (
     all_finite,
     error_norm,
     min_step,
+    predictive_factor,
     step_factor,
 )
 from .banded import PIVOT_THRESHOLD, band_lu, band_solve
@@ -201,6 +211,10 @@ def advance(
     h_next = min(h, t1 - t0)
     attempts = 0
     need_jac = True
+    n_accepted = 0
+    h_prev = 0.0
+    en_prev = 1.0
+    rejected_last = False
     while t < t1:
         if attempts >= max_steps:
             return STATUS_MAX_STEPS, h_next, t
@@ -280,12 +294,21 @@ def advance(
         en = error_norm(err, y, y_new, rtol, atol)
         fac = step_factor(en, error_exponent)
         if en <= 1.0:
+            if n_accepted > 0:
+                fac = min(fac, predictive_factor(en, en_prev, h_try, h_prev, error_exponent))
+            if rejected_last:
+                fac = min(fac, 1.0)
+            n_accepted += 1
+            h_prev = h_try
+            en_prev = max(en, ERR_FLOOR)
+            rejected_last = False
             counters[C_STEPS] += 1
             t = t1 if last else t + h_try
             y[:] = y_new
             need_jac = True
             h_next = max(h_next, h_try * fac) if last else h_try * fac
         else:
+            rejected_last = True
             counters[C_REJECTED] += 1
             h_next = h_try * min(1.0, fac)
     return STATUS_OK, h_next, t

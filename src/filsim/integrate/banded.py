@@ -145,16 +145,16 @@ def _band_solve_body(ab, n, kl, pivots, row_end, rhs):
             for c in range(kl):
                 acc -= ab[i, c] * rhs[i - kl + c]
             rhs[i] = acc
-    # without fill, row k of U ends at k + kl (the upper bandwidth of the
-    # filament's matrices equals the lower one)
+    # the sum runs from the far end of the row to x_{k+1}, so that only its
+    # last product waits for the value computed just before
     for k in range(n - 1, -1, -1):
         acc = rhs[k]
         end = row_end[k]
         if end == k + kl:
-            for j in range(1, kl + 1):
+            for j in range(kl, 0, -1):
                 acc -= ab[k, kl + j] * rhs[k + j]
         else:
-            for j in range(k + 1, end + 1):
+            for j in range(end, k, -1):
                 acc -= ab[k, kl + j - k] * rhs[j]
         rhs[k] = acc * ab[k, kl]
 

@@ -71,45 +71,41 @@ def _jacobian_band_body(t, positions, fparams, iparams, jac, dim):
     n_beads = iparams[I_NBEADS]
     half = 3 * dim - 1
     n = n_beads * dim
-    for r in range(n):
-        for k in range(2 * half + 1):
-            jac[r, k] = 0.0
+    n_bonds = n_beads - 1
     mu0 = fparams[P_MU0]
     k_bend = fparams[P_KBEND]
     k_stretch = fparams[P_KSTRETCH]
     rest = fparams[P_REST]
-    unit_bonds = np.empty((n_beads - 1, dim))
-    bond_lengths = np.empty(n_beads - 1)
+    unit_bonds = np.empty((n_bonds, dim))
+    bond_lengths = np.empty(n_bonds)
     bond_geometry(positions, n_beads, dim, unit_bonds, bond_lengths)
 
-    # The Jacobian is -mu0 times the Hessian; each energy term contributes
-    # blocks M_rs (bond r, bond s) that map to beads through the signs
-    # db_i/dR_i = -I and db_i/dR_{i+1} = +I.
-    for i in range(n_beads - 1):
-        ratio = rest / bond_lengths[i]
-        r0 = dim * i
-        r1 = r0 + dim
+    # The Jacobian is -mu0 times the Hessian. First the Hessian with respect to
+    # the bond vectors, scaled by -mu0: it is block tridiagonal, with
+    # bond_diag[i + 1] = block (i, i) and bond_off[i + 2] = block (i, i + 1);
+    # the zero blocks around the ends make every bead row below the same formula.
+    bond_diag = np.zeros((n_bonds + 2, dim, dim))
+    bond_off = np.zeros((n_bonds + 2, dim, dim))
+    # one division per bond; the joints below use products of these
+    inv_lengths = np.empty(n_bonds)
+    for i in range(n_bonds):
+        inv_lengths[i] = 1.0 / bond_lengths[i]
+    for i in range(n_bonds):
+        ratio = rest * inv_lengths[i]
         for a in range(dim):
             for b in range(dim):
                 val = ratio * unit_bonds[i, a] * unit_bonds[i, b]
                 if a == b:
                     val += 1.0 - ratio
-                val *= mu0 * k_stretch
-                jac[r0 + a, half + b - a] -= val
-                jac[r1 + a, half + b - a] -= val
-                jac[r0 + a, half + dim + b - a] += val
-                jac[r1 + a, half - dim + b - a] += val
+                bond_diag[i + 1, a, b] = -mu0 * k_stretch * val
 
     proj_u = np.empty((dim, dim))
     proj_v = np.empty((dim, dim))
     pu_v = np.empty(dim)
     pv_u = np.empty(dim)
-    h11 = np.empty((dim, dim))
-    h12 = np.empty((dim, dim))
-    h22 = np.empty((dim, dim))
     for j in range(1, n_beads - 1):
-        l1 = bond_lengths[j - 1]
-        l2 = bond_lengths[j]
+        inv_l1 = inv_lengths[j - 1]
+        inv_l2 = inv_lengths[j]
         dot = 0.0
         for c in range(dim):
             dot += unit_bonds[j - 1, c] * unit_bonds[j, c]
@@ -122,44 +118,52 @@ def _jacobian_band_body(t, positions, fparams, iparams, jac, dim):
                 delta = 1.0 if a == b else 0.0
                 proj_u[a, b] = delta - ua * unit_bonds[j - 1, b]
                 proj_v[a, b] = delta - va * unit_bonds[j, b]
-        c11 = -mu0 * k_bend / (l1 * l1)
-        c22 = -mu0 * k_bend / (l2 * l2)
-        c12 = mu0 * k_bend / (l1 * l2)
+        c11 = -mu0 * k_bend * inv_l1 * inv_l1
+        c22 = -mu0 * k_bend * inv_l2 * inv_l2
+        c12 = mu0 * k_bend * inv_l1 * inv_l2
         for a in range(dim):
             ua = unit_bonds[j - 1, a]
             va = unit_bonds[j, a]
             for b in range(dim):
                 ub = unit_bonds[j - 1, b]
                 vb = unit_bonds[j, b]
-                h11[a, b] = c11 * (dot * proj_u[a, b] + ua * pu_v[b] + pu_v[a] * ub)
-                h22[a, b] = c22 * (dot * proj_v[a, b] + va * pv_u[b] + pv_u[a] * vb)
+                bond_diag[j, a, b] += c11 * (dot * proj_u[a, b] + ua * pu_v[b] + pu_v[a] * ub)
+                bond_diag[j + 1, a, b] += c22 * (dot * proj_v[a, b] + va * pv_u[b] + pv_u[a] * vb)
                 acc = 0.0
                 for c in range(dim):
                     acc += proj_u[a, c] * proj_v[c, b]
-                h12[a, b] = c12 * acc
-        # Bead blocks of joint j (beads j-1, j, j+1 -> 0, 1, 2), already scaled
-        # by -mu0, with X = h11, Y = h12, Z = Y^T, W = h22:
-        #   (0,0) X        (0,1) Y - X          (0,2) -Y
-        #   (1,0) Z - X    (1,1) X - Y - Z + W  (1,2) Y - W
-        #   (2,0) -Z       (2,1) Z - W          (2,2) W
-        r0 = dim * (j - 1)
-        r1 = r0 + dim
-        r2 = r1 + dim
+                bond_off[j + 1, a, b] = c12 * acc
+
+    # Then the beads, through b_i = R_{i+1} - R_i: with H the bond blocks,
+    # J_pq = H_{p-1,q-1} - H_{p-1,q} - H_{p,q-1} + H_{p,q}. Bead p's row gets
+    # the blocks of beads p-2 .. p+2 (D = diagonal block, O = block (i, i+1)):
+    #   q = p-2: -O_{p-2}^T           q = p-1: O_{p-2}^T - D_{p-1} + O_{p-1}^T
+    #   q = p:   D_{p-1} + D_p - O_{p-1} - O_{p-1}^T
+    #   q = p+1: O_{p-1} - D_p + O_p   q = p+2: -O_p
+    # Each band cell is written once; the cells no block reaches are zero.
+    for r in range(n):
+        for k in range(2 * half + 1):
+            jac[r, k] = 0.0
+    for p in range(n_beads):
+        # padded indices: D_i = bond_diag[i + 1], O_i = bond_off[i + 2]
         for a in range(dim):
+            r = dim * p + a
             for b in range(dim):
-                x = h11[a, b]
-                y = h12[a, b]
-                z = h12[b, a]
-                w = h22[a, b]
-                jac[r0 + a, half + b - a] += x
-                jac[r0 + a, half + dim + b - a] += y - x
-                jac[r0 + a, half + 2 * dim + b - a] -= y
-                jac[r1 + a, half - dim + b - a] += z - x
-                jac[r1 + a, half + b - a] += x - y - z + w
-                jac[r1 + a, half + dim + b - a] += y - w
-                jac[r2 + a, half - 2 * dim + b - a] -= z
-                jac[r2 + a, half - dim + b - a] += z - w
-                jac[r2 + a, half + b - a] += w
+                o_mm = bond_off[p, b, a]  # O_{p-2}^T
+                o_m = bond_off[p + 1, a, b]  # O_{p-1}
+                o_m_t = bond_off[p + 1, b, a]  # O_{p-1}^T
+                o_0 = bond_off[p + 2, a, b]  # O_p
+                d_m = bond_diag[p, a, b]  # D_{p-1}
+                d_0 = bond_diag[p + 1, a, b]  # D_p
+                if p >= 2:
+                    jac[r, half - 2 * dim + b - a] = -o_mm
+                if p >= 1:
+                    jac[r, half - dim + b - a] = o_mm - d_m + o_m_t
+                jac[r, half + b - a] = d_m + d_0 - o_m - o_m_t
+                if p + 1 < n_beads:
+                    jac[r, half + dim + b - a] = o_m - d_0 + o_0
+                if p + 2 < n_beads:
+                    jac[r, half + 2 * dim + b - a] = -o_0
 
     flow_kind = iparams[I_FLOW]
     if flow_kind != FLOW_NONE:

@@ -75,7 +75,9 @@ bench:
       - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager, n_beads: 64}
       - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager}
     methods: [rodas4, rodas3, ros34pw2, cvode, scipy_lsoda, scipy_bdf, scipy_radau, cash_karp]
-    tolerances: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9]   # rtol = atol [length]
+    # rtol = atol [length]: decades, and the steps between 1e-6 and 1e-7, where the
+    # loosest tolerance with an error at T/2 of 1e-6 lies for most methods
+    tolerances: [1.0e-4, 1.0e-5, 1.0e-6, 5.0e-7, 3.0e-7, 2.0e-7, 1.0e-7, 1.0e-8, 1.0e-9]
     method_tolerances:    # the explicit method is held by stability: one tolerance is enough
       cash_karp: [1.0e-6]
     repeats: 3            # timing repeats (median)

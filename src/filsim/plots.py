@@ -105,7 +105,9 @@ def work_precision_figure(ds: xr.Dataset):
                 color=f"C{k % 10}",  # one colour per method across panels
                 label=str(method),
             )
+        # the targets: error 1e-6 at T/2 for at most 20 ms per period
         ax.axhline(1e-6, color="grey", lw=0.8, ls=":")
+        ax.axvline(0.02, color="grey", lw=0.8, ls=":")
         amp = float(sub["amplification_period"])
         extra = ""
         if "drag" in sub.coords and str(sub["drag"].values) != "local":

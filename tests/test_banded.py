@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from filsim.integrate.banded import PIVOT_THRESHOLD, band_lu, band_solve
+from filsim.integrate.banded import (
+    PIVOT_THRESHOLD,
+    any_interchange,
+    band_lu,
+    band_solve,
+    iteration_matrix,
+)
 from filsim.model.jacobian import band_to_dense
 
 
@@ -67,3 +73,27 @@ def test_singular_column_is_reported(rng):
             ab[r, half + c - r] = 0.0
     info, _, _ = _factor_and_solve(ab, n, half, rng.standard_normal(n), PIVOT_THRESHOLD)
     assert info == 13
+
+
+def test_iteration_matrix_after_a_pivoted_factorisation(rng):
+    """Refilling the work array in place gives the fresh matrix: the fill that row
+    interchanges left past the band is cleared when any_interchange says so."""
+    n, half = 40, 5
+    jac = _random_band(rng, n, half, 0.0)[:, : 2 * half + 1]
+    work = np.zeros((n, 3 * half + 1))
+    pivots = np.empty(n, dtype=np.int64)
+    row_end = np.empty(n, dtype=np.int64)
+    iteration_matrix(jac, 0.1, work, n, half, False)
+    assert band_lu(work, n, half, half, pivots, row_end, 1.0) == 0
+    dirty = any_interchange(pivots, n)
+    assert dirty and np.any(work[:, 2 * half + 1 :] != 0.0)
+    iteration_matrix(jac, 50.0, work, n, half, dirty)
+    fresh = np.zeros((n, 3 * half + 1))
+    iteration_matrix(jac, 50.0, fresh, n, half, False)
+    np.testing.assert_array_equal(work, fresh)
+    # and the refilled matrix solves like a fresh one
+    b = rng.standard_normal(n)
+    _, x_work, pivots_work = _factor_and_solve(work, n, half, b, PIVOT_THRESHOLD)
+    _, x_fresh, _ = _factor_and_solve(fresh, n, half, b, PIVOT_THRESHOLD)
+    np.testing.assert_array_equal(x_work, x_fresh)
+    assert not any_interchange(pivots_work, n)  # diagonally dominant at diag 50

@@ -73,7 +73,14 @@ from .integrate._common import (
     predictive_factor,
     step_factor,
 )
-from .integrate.banded import PIVOT_THRESHOLD, band_lu, band_matvec, band_solve
+from .integrate.banded import (
+    PIVOT_THRESHOLD,
+    any_interchange,
+    band_lu,
+    band_matvec,
+    band_solve,
+    iteration_matrix,
+)
 from .integrate.rosenbrock import TABLEAUS
 from .model.jacobian import jacobian_band
 from .model.rhs import I_DIM, P_REST, rhs, rhs_time_derivative
@@ -166,6 +173,7 @@ def tangent_advance(
     h_next = min(h, t1 - t0)
     attempts = 0
     need_jac = True
+    fill_dirty = False
     n_accepted = 0
     h_prev = 0.0
     en_prev = 1.0
@@ -186,15 +194,10 @@ def tangent_advance(
             rhs_time_derivative(t, y, fparams, iparams, f_time)
             counters[C_JAC] += 1
             need_jac = False
-        diag = 1.0 / (h_try * gamma)
-        for r in range(n):
-            for k in range(2 * half + 1):
-                lu[r, k] = -jac[r, k]
-            for k in range(2 * half + 1, 3 * half + 1):
-                lu[r, k] = 0.0
-            lu[r, half] += diag
+        iteration_matrix(jac, 1.0 / (h_try * gamma), lu, n, half, fill_dirty)
         info = band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD)
         counters[C_LU] += 1
+        fill_dirty = any_interchange(pivots, n)
         if info != 0:
             counters[C_REJECTED] += 1
             h_next = 0.5 * h_try

@@ -104,6 +104,39 @@ def _band_lu_body(ab, n, kl, ku, pivots, row_end, threshold):
 
 
 @njit(cache=True, error_model="numpy")
+def iteration_matrix(jac, diag, ab, n, half, clear_fill):
+    """Write ``diag * I - J`` into ``ab`` for :func:`band_lu` (kl = ku = ``half``).
+
+    ``jac`` holds J in band storage (n, 2 half + 1). The columns past the band
+    (``ab[:, 2 half + 1:]``) must be zero; only row interchanges of a previous
+    factorisation in ``ab`` write there, so they are cleared only when
+    ``clear_fill`` says one happened (:func:`any_interchange`).
+    """
+    for r in range(n):
+        for k in range(2 * half + 1):
+            ab[r, k] = -jac[r, k]
+        ab[r, half] += diag
+    if clear_fill:
+        for r in range(n):
+            for k in range(2 * half + 1, 3 * half + 1):
+                ab[r, k] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def any_interchange(pivots, n):
+    """Whether the last factorisation swapped rows (``pivots`` from :func:`band_lu`).
+
+    After a failed factorisation the entries past the failing column are left
+    from earlier calls; an interchange there only makes the answer True,
+    which is the safe side.
+    """
+    for k in range(n):
+        if pivots[k] != k:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
 def band_solve(ab, n, kl, pivots, row_end, rhs):
     """Overwrite ``rhs`` with the solution of ``A x = rhs`` using ``band_lu``'s output."""
     if kl == 5:

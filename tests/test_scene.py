@@ -96,6 +96,11 @@ def test_overrides_apply_on_top_of_a_file(tmp_path):
         ("filament.mubar=null", ("filament.mubar", None)),
         ("record.observables=[theta, energy]", ("record.observables", ["theta", "energy"])),
         (" flow.kind = none", ("flow.kind", "none")),
+        # exponent notation that YAML 1.1 reads as text
+        ("initial.perturbation.noise=1e-4", ("initial.perturbation.noise", 1e-4)),
+        ("filament.mubar=3.35e5", ("filament.mubar", 3.35e5)),
+        ("filament.mubar=-2E+3", ("filament.mubar", -2e3)),
+        ("integrator.method=e5", ("integrator.method", "e5")),
     ],
 )
 def test_parse_override(text, expected):

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -480,11 +481,22 @@ def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
         node[partner] = None
 
 
+# YAML 1.1 reads 1e-4 and 3.35e5 (no dot, or no exponent sign) as text; on a
+# command line they are plainly meant as numbers
+_EXPONENT_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
+
+
 def parse_override(text: str) -> tuple[str, Any]:
-    """Parse ``KEY=VALUE`` with VALUE read as YAML (numbers, lists, null, strings)."""
+    """Parse ``KEY=VALUE`` with VALUE read as YAML (numbers, lists, null, strings).
+
+    A value in exponent notation is a number even where YAML would read text
+    (``1e-4``).
+    """
     if "=" not in text:
         raise SceneError(f"override {text!r}: expected KEY=VALUE, e.g. flow.sigma=0.75")
     key, raw = text.split("=", 1)
+    if _EXPONENT_NUMBER.fullmatch(raw.strip()):
+        return key.strip(), float(raw)
     try:
         value = yaml.safe_load(raw) if raw.strip() else None
     except yaml.YAMLError as err:

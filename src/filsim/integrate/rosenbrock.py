@@ -22,7 +22,7 @@ standard proposal ``0.9 err^(-1/q)`` and Gustafsson's predictive one, which
 also uses the previous accepted step and its error; a step that follows a
 rejection may not grow. Why: the forcing reverses the flow every half period,
 so the error constant changes along the orbit, and the standard proposal
-alone overshoots and gets 5-15 % of its steps rejected there (about 2-4 %
+alone overshoots and gets 3-12 % of its steps rejected there (1-5 %
 with the predictive one, at the same number of accepted steps).
 """
 

@@ -8,6 +8,7 @@ from filsim.integrate.banded import (
     any_interchange,
     band_lu,
     band_solve,
+    band_solve_known,
     iteration_matrix,
 )
 from filsim.model.jacobian import band_to_dense
@@ -97,3 +98,21 @@ def test_iteration_matrix_after_a_pivoted_factorisation(rng):
     _, x_fresh, _ = _factor_and_solve(fresh, n, half, b, PIVOT_THRESHOLD)
     np.testing.assert_array_equal(x_work, x_fresh)
     assert not any_interchange(pivots_work, n)  # diagonally dominant at diag 50
+
+
+@pytest.mark.parametrize("half", [3, 5, 8])
+def test_row_wise_and_column_wise_substitution_agree(rng, half):
+    """Without interchanges the solve runs row by row; the column-wise path (taken
+    when rows were swapped) sums the same products in the same order, so forcing
+    it gives the same bits."""
+    n = 50
+    lu = _random_band(rng, n, half, 40.0)
+    pivots = np.empty(n, dtype=np.int64)
+    row_end = np.empty(n, dtype=np.int64)
+    assert band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD) == 0
+    assert not any_interchange(pivots, n)
+    b = rng.standard_normal(n)
+    row_wise, column_wise = b.copy(), b.copy()
+    band_solve_known(lu, n, half, pivots, row_end, row_wise, False)
+    band_solve_known(lu, n, half, pivots, row_end, column_wise, True)
+    np.testing.assert_array_equal(row_wise, column_wise)

@@ -78,7 +78,7 @@ from .integrate.banded import (
     any_interchange,
     band_lu,
     band_matvec,
-    band_solve,
+    band_solve_known,
     iteration_matrix,
 )
 from .integrate.rosenbrock import TABLEAUS
@@ -173,7 +173,7 @@ def tangent_advance(
     h_next = min(h, t1 - t0)
     attempts = 0
     need_jac = True
-    fill_dirty = False
+    swapped = False
     n_accepted = 0
     h_prev = 0.0
     en_prev = 1.0
@@ -194,10 +194,10 @@ def tangent_advance(
             rhs_time_derivative(t, y, fparams, iparams, f_time)
             counters[C_JAC] += 1
             need_jac = False
-        iteration_matrix(jac, 1.0 / (h_try * gamma), lu, n, half, fill_dirty)
+        iteration_matrix(jac, 1.0 / (h_try * gamma), lu, n, half, swapped)
         info = band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD)
         counters[C_LU] += 1
-        fill_dirty = any_interchange(pivots, n)
+        swapped = any_interchange(pivots, n)
         if info != 0:
             counters[C_REJECTED] += 1
             h_next = 0.5 * h_try
@@ -221,7 +221,7 @@ def tangent_advance(
                 for j in range(s):
                     acc += (c[s, j] / h_try) * stages[j, k]
                 stages[s, k] = acc
-            band_solve(lu, n, half, pivots, row_end, stages[s])
+            band_solve_known(lu, n, half, pivots, row_end, stages[s], swapped)
             counters[C_SOLVE] += 1
         for k in range(n):
             inc = 0.0
@@ -274,7 +274,7 @@ def tangent_advance(
                         for j in range(s):
                             acc += (c[s, j] / h_try) * d_stages[j, k]
                         acc_vec[k] = acc
-                    band_solve(lu, n, half, pivots, row_end, acc_vec)
+                    band_solve_known(lu, n, half, pivots, row_end, acc_vec, swapped)
                     for k in range(n):
                         d_stages[s, k] = acc_vec[k]
                 for k in range(n):

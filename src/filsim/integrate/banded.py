@@ -139,21 +139,23 @@ def any_interchange(pivots, n):
 @njit(cache=True, error_model="numpy")
 def band_solve(ab, n, kl, pivots, row_end, rhs):
     """Overwrite ``rhs`` with the solution of ``A x = rhs`` using ``band_lu``'s output."""
+    band_solve_known(ab, n, kl, pivots, row_end, rhs, any_interchange(pivots, n))
+
+
+@njit(cache=True, error_model="numpy")
+def band_solve_known(ab, n, kl, pivots, row_end, rhs, swapped):
+    """:func:`band_solve` with ``swapped = any_interchange(pivots, n)`` already known
+    (the stages of one step share a factorisation)."""
     if kl == 5:
-        _band_solve_body(ab, n, 5, pivots, row_end, rhs)
+        _band_solve_body(ab, n, 5, pivots, row_end, rhs, swapped)
     elif kl == 8:
-        _band_solve_body(ab, n, 8, pivots, row_end, rhs)
+        _band_solve_body(ab, n, 8, pivots, row_end, rhs, swapped)
     else:
-        _band_solve_body(ab, n, kl, pivots, row_end, rhs)
+        _band_solve_body(ab, n, kl, pivots, row_end, rhs, swapped)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _band_solve_body(ab, n, kl, pivots, row_end, rhs):
-    swapped = False
-    for k in range(n):
-        if pivots[k] != k:
-            swapped = True
-            break
+def _band_solve_body(ab, n, kl, pivots, row_end, rhs, swapped):
     if swapped:
         for k in range(n):
             p = pivots[k]

@@ -54,7 +54,13 @@ from ._common import (
     predictive_factor,
     step_factor,
 )
-from .banded import PIVOT_THRESHOLD, any_interchange, band_lu, band_solve, iteration_matrix
+from .banded import (
+    PIVOT_THRESHOLD,
+    any_interchange,
+    band_lu,
+    band_solve_known,
+    iteration_matrix,
+)
 
 
 @dataclass(frozen=True)
@@ -211,7 +217,7 @@ def advance(
     h_next = min(h, t1 - t0)
     attempts = 0
     need_jac = True
-    fill_dirty = False
+    swapped = False
     n_accepted = 0
     h_prev = 0.0
     en_prev = 1.0
@@ -233,10 +239,10 @@ def advance(
             rhs_time_derivative(t, y, fparams, iparams, f_time)
             counters[C_JAC] += 1
             need_jac = False
-        iteration_matrix(jac, 1.0 / (h_try * gamma), lu, n, half, fill_dirty)
+        iteration_matrix(jac, 1.0 / (h_try * gamma), lu, n, half, swapped)
         info = band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD)
         counters[C_LU] += 1
-        fill_dirty = any_interchange(pivots, n)
+        swapped = any_interchange(pivots, n)
         if info != 0:
             counters[C_REJECTED] += 1
             h_next = 0.5 * h_try
@@ -267,7 +273,7 @@ def advance(
                     prev = stages[j]
                     for k in range(n):
                         row[k] += coef * prev[k]
-            band_solve(lu, n, half, pivots, row_end, row)
+            band_solve_known(lu, n, half, pivots, row_end, row, swapped)
             counters[C_SOLVE] += 1
         y_new[:] = y
         err[:] = 0.0

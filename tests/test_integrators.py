@@ -370,6 +370,19 @@ def test_predictive_factor_follows_a_geometric_trend_of_the_error_constant():
     assert _common.predictive_factor(1e3, 1e-2, 1.0, 1.0, 0.25) == _common.FAC_MIN
 
 
+def test_accepted_step_factor_combines_the_proposals():
+    fac = 3.0
+    # no previous accepted step (h_prev = 0): the standard proposal stands
+    assert _common.accepted_step_factor(fac, 0.1, 0.5, 1e-2, 0.0, False, 0.25) == fac
+    # with one: the smaller of the two proposals
+    pred = _common.predictive_factor(0.1, 0.5, 1e-2, 2e-2, 0.25)
+    got = _common.accepted_step_factor(fac, 0.1, 0.5, 1e-2, 2e-2, False, 0.25)
+    assert got == min(fac, pred)
+    # right after a rejection the step may not grow
+    assert _common.accepted_step_factor(fac, 0.1, 0.5, 1e-2, 0.0, True, 0.25) == 1.0
+    assert _common.accepted_step_factor(0.7, 0.1, 0.5, 1e-2, 0.0, True, 0.25) == 0.7
+
+
 @pytest.mark.parametrize("method", ["rodas3", "rodas4"])
 def test_few_steps_are_rejected_on_the_paper_filament(method):
     """Over the first period of the paper's filament (N = 256, mubar 3.35e5) the error

@@ -67,10 +67,10 @@ from .integrate._common import (
     STATUS_OK,
     STATUS_SINGULAR,
     STATUS_STEP_COLLAPSE,
+    accepted_step_factor,
     all_finite,
     error_norm,
     min_step,
-    predictive_factor,
     step_factor,
 )
 from .integrate.banded import (
@@ -174,8 +174,7 @@ def tangent_advance(
     attempts = 0
     need_jac = True
     swapped = False
-    n_accepted = 0
-    h_prev = 0.0
+    h_prev = 0.0  # last accepted step; 0 until there is one
     en_prev = 1.0
     rejected_last = False
     while t < t1:
@@ -200,6 +199,7 @@ def tangent_advance(
         swapped = any_interchange(pivots, n)
         if info != 0:
             counters[C_REJECTED] += 1
+            rejected_last = True
             h_next = 0.5 * h_try
             if h_next < min_step(t):
                 return STATUS_SINGULAR, h_next, t
@@ -233,6 +233,7 @@ def tangent_advance(
             err[k] = est
         if not all_finite(y_new):
             counters[C_REJECTED] += 1
+            rejected_last = True
             h_next = 0.2 * h_try
             if h_next < min_step(t):
                 return STATUS_NOT_FINITE, h_next, t
@@ -283,11 +284,9 @@ def tangent_advance(
                         inc += m[s] * d_stages[s, k]
                     tangents[q, k] += inc
             # ---- accept (step control as in rosenbrock.advance)
-            if n_accepted > 0:
-                fac = min(fac, predictive_factor(en, en_prev, h_try, h_prev, error_exponent))
-            if rejected_last:
-                fac = min(fac, 1.0)
-            n_accepted += 1
+            fac = accepted_step_factor(
+                fac, en, en_prev, h_try, h_prev, rejected_last, error_exponent
+            )
             h_prev = h_try
             en_prev = max(en, ERR_FLOOR)
             rejected_last = False

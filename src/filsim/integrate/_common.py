@@ -86,6 +86,22 @@ def predictive_factor(err_norm, err_prev, h, h_prev, exponent):
 
 
 @njit(cache=True, error_model="numpy")
+def accepted_step_factor(fac, err_norm, err_prev, h, h_prev, rejected_last, exponent):
+    """Multiplier for the step after an accepted one, from the standard proposal ``fac``.
+
+    Takes the smaller of ``fac`` and :func:`predictive_factor` when there is
+    a previous accepted step (``h_prev > 0``, its error ``err_prev`` kept
+    above ``ERR_FLOOR``), and does not let the step grow right after a
+    rejection (``rejected_last``).
+    """
+    if h_prev > 0.0:
+        fac = min(fac, predictive_factor(err_norm, err_prev, h, h_prev, exponent))
+    if rejected_last:
+        fac = min(fac, 1.0)
+    return fac
+
+
+@njit(cache=True, error_model="numpy")
 def min_step(t):
     """Smallest step that still changes ``t`` by more than round-off."""
     return 16.0 * np.finfo(np.float64).eps * max(abs(t), 1.0)

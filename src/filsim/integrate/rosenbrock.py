@@ -48,10 +48,10 @@ from ._common import (
     STATUS_OK,
     STATUS_SINGULAR,
     STATUS_STEP_COLLAPSE,
+    accepted_step_factor,
     all_finite,
     error_norm,
     min_step,
-    predictive_factor,
     step_factor,
 )
 from .banded import (
@@ -218,8 +218,7 @@ def advance(
     attempts = 0
     need_jac = True
     swapped = False
-    n_accepted = 0
-    h_prev = 0.0
+    h_prev = 0.0  # last accepted step; 0 until there is one
     en_prev = 1.0
     rejected_last = False
     while t < t1:
@@ -245,6 +244,7 @@ def advance(
         swapped = any_interchange(pivots, n)
         if info != 0:
             counters[C_REJECTED] += 1
+            rejected_last = True
             h_next = 0.5 * h_try
             if h_next < min_step(t):
                 return STATUS_SINGULAR, h_next, t
@@ -289,6 +289,7 @@ def advance(
                     err[k] += coef * row[k]
         if not all_finite(y_new):
             counters[C_REJECTED] += 1
+            rejected_last = True
             h_next = 0.2 * h_try
             if h_next < min_step(t):
                 return STATUS_NOT_FINITE, h_next, t
@@ -296,11 +297,9 @@ def advance(
         en = error_norm(err, y, y_new, rtol, atol)
         fac = step_factor(en, error_exponent)
         if en <= 1.0:
-            if n_accepted > 0:
-                fac = min(fac, predictive_factor(en, en_prev, h_try, h_prev, error_exponent))
-            if rejected_last:
-                fac = min(fac, 1.0)
-            n_accepted += 1
+            fac = accepted_step_factor(
+                fac, en, en_prev, h_try, h_prev, rejected_last, error_exponent
+            )
             h_prev = h_try
             en_prev = max(en, ERR_FLOOR)
             rejected_last = False

@@ -74,7 +74,8 @@ bench:
       # ros34pw2 at 1e-11); N = 64 with d/a as at N = 256 lets the explicit method finish
       - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager, n_beads: 64}
       - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager}
-    methods: [rodas4, rodas3, ros34pw2, cvode, scipy_lsoda, scipy_bdf, scipy_radau, cash_karp]
+    methods: [rodas4, ndf, rodas3, ros34pw2, cvode, scipy_lsoda, scipy_bdf, scipy_radau,
+              cash_karp]
     # rtol = atol [length]: decades, and the steps between 1e-6 and 1e-7, where the
     # loosest tolerance with an error at T/2 of 1e-6 lies for most methods
     tolerances: [1.0e-4, 1.0e-5, 1.0e-6, 5.0e-7, 3.0e-7, 2.0e-7, 1.0e-7, 1.0e-8, 1.0e-9]
@@ -85,11 +86,12 @@ bench:
   spatial:                # Theta(T) and cost per period against N (d/a kept fixed)
     mubar: 3.35e+4
     n_beads: [32, 64, 128, 256, 512, 1024]
+    methods: [rodas4, ndf, cvode]
     tol: 1.0e-6
     repeats: 3
   stiffness:              # steps per period against mubar
     mubar: [1.256e+4, 3.35e+4, 1.0e+5, 3.35e+5, 1.0e+6, 3.35e+6, 1.0e+7, 3.35e+7]
-    methods: [rodas4, rodas3, cvode, cash_karp]
+    methods: [rodas4, ndf, rodas3, cvode, cash_karp]
     tol: 1.0e-6
     warm_periods: 3
     budget_s: 30

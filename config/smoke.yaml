@@ -41,7 +41,7 @@ bench:
     cases:
       - {mubar: 3.35e+5, warm_periods: 0}
       - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager, n_beads: 8}
-    methods: [rodas4, rodas3, ros34pw2, cvode, cash_karp]
+    methods: [rodas4, ndf, rodas3, ros34pw2, cvode, cash_karp]
     tolerances: [1.0e-4, 1.0e-6]
     method_tolerances:
       cash_karp: [1.0e-6]
@@ -50,11 +50,12 @@ bench:
   spatial:
     mubar: 3.35e+4
     n_beads: [8, 16, 32]
+    methods: [rodas4, ndf]
     tol: 1.0e-5
     repeats: 1
   stiffness:
     mubar: [3.35e+4, 3.35e+5]
-    methods: [rodas4, cash_karp]
+    methods: [rodas4, ndf, cash_karp]
     tol: 1.0e-5
     warm_periods: 1
     budget_s: 20

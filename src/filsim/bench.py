@@ -330,49 +330,85 @@ def spatial_study(
     n_beads: Sequence[int],
     tol: float,
     *,
+    methods: Sequence[str] | None = None,
     repeats: int = 3,
     progress: Callable[[str], None] | None = None,
 ) -> xr.Dataset:
     """Theta after one period from the perturbed straight state, and cost per period, vs N.
 
-    The bead diameter is scaled with the bond length (``d/a`` fixed) so that
-    the drag per unit length, and hence the continuum limit, stays the same.
+    One row per method (default: the scene's own), each with its error at
+    ``T/2`` and ``T`` against the tight reference at the same N. Theta comes
+    from the reference too (``theta_reference``): it is the angle of the top
+    bond, where the error of a 1e-6 run gathers, and at ``T`` it differs
+    between methods at that tolerance by more than between resolutions. The
+    bead diameter is scaled with the bond length (``d/a`` fixed) so that the
+    drag per unit length, and hence the continuum limit, stays the same.
     """
     from .shape import theta
 
     say = progress or (lambda msg: None)
-    thetas, walls, steps, lengths = [], [], [], []
-    for n in n_beads:
+    methods = list(methods) if methods else [scene.integrator.method]
+    shape = (len(methods), len(n_beads))
+    thetas = np.full(shape, np.nan)
+    walls = np.full(shape, np.nan)
+    steps = np.full(shape, -1, dtype=np.int64)
+    rejected = np.full(shape, -1, dtype=np.int64)
+    lengths = np.full(shape, np.nan)
+    err_half = np.full(shape, np.nan)
+    err_period = np.full(shape, np.nan)
+    theta_ref = np.full(len(n_beads), np.nan)
+    for ni, n in enumerate(n_beads):
         sc = scene.at_resolution(n)
-        method = get_method(sc.integrator.method)
         y0 = initial_positions(sc).ravel()
         period = sc.derived().period
-        integrate_to(method, sc, y0, [0.0, 1e-6 * period], tol)  # compile
-        run = integrate_to(method, sc, y0, [0.0, period], tol, repeats=repeats)
-        end = run.states[-1].reshape(n, sc.filament.dim) if run.states else None
-        thetas.append(theta(end) if end is not None else np.nan)
-        lengths.append(
-            float(np.linalg.norm(np.diff(end, axis=0), axis=1).sum()) if end is not None else np.nan
-        )
-        walls.append(run.wall_s)
-        steps.append(run.counters["n_steps"])
-        say(f"N = {n:5d}: Theta(T) = {thetas[-1]:+.6f}, {run.wall_s * 1e3:.2f} ms/period")
+        times = [0.0, period / 2, period]
+        ref = integrate_to(get_method(reference_method(sc)), sc, y0, times, REFERENCE_TOL)
+        if len(ref.states) == 2:
+            theta_ref[ni] = theta(ref.states[1].reshape(n, sc.filament.dim))
+        say(f"reference N = {n:5d}: Theta(T) = {theta_ref[ni]:+.6f}")
+        for mi, name in enumerate(methods):
+            method = _method(name)
+            integrate_to(method, sc, y0, [0.0, 1e-6 * period], tol)  # compile
+            run = integrate_to(method, sc, y0, times, tol, repeats=repeats)
+            if len(run.states) == 2:
+                end = run.states[-1].reshape(n, sc.filament.dim)
+                thetas[mi, ni] = theta(end)
+                lengths[mi, ni] = float(np.linalg.norm(np.diff(end, axis=0), axis=1).sum())
+                if len(ref.states) == 2:
+                    err_half[mi, ni] = np.abs(run.states[0] - ref.states[0]).max()
+                    err_period[mi, ni] = np.abs(run.states[1] - ref.states[1]).max()
+            walls[mi, ni] = run.wall_s
+            steps[mi, ni] = run.counters["n_steps"]
+            rejected[mi, ni] = run.counters["n_rejected"]
+            say(
+                f"{name} N = {n:5d}: {run.wall_s * 1e3:.2f} ms/period, {steps[mi, ni]} steps, "
+                f"error at T/2 {err_half[mi, ni]:.2e}"
+            )
+    dims = ("method", "n_beads")
     ds = xr.Dataset(
         {
-            "theta": ("n_beads", np.array(thetas), {"units": "rad", "long_name": "Theta at t = T"}),
-            "wall_time": (
+            "theta_reference": (
                 "n_beads",
-                np.array(walls),
-                {"units": "s", "long_name": "wall time per period"},
+                theta_ref,
+                {"units": "rad", "long_name": "Theta at t = T of the tight reference"},
             ),
-            "n_steps": ("n_beads", np.array(steps), {"long_name": "steps per period"}),
-            "length": (
-                "n_beads",
-                np.array(lengths),
-                {"units": "length", "long_name": "contour length at T"},
+            "theta": (dims, thetas, {"units": "rad", "long_name": "Theta at t = T"}),
+            "error_half": (
+                dims,
+                err_half,
+                {"units": "length", "long_name": "max bead error at T/2 against the reference"},
             ),
+            "error_period": (
+                dims,
+                err_period,
+                {"units": "length", "long_name": "max bead error at T against the reference"},
+            ),
+            "wall_time": (dims, walls, {"units": "s", "long_name": "wall time per period"}),
+            "n_steps": (dims, steps, {"long_name": "steps per period"}),
+            "n_rejected": (dims, rejected, {"long_name": "rejected steps per period"}),
+            "length": (dims, lengths, {"units": "length", "long_name": "contour length at T"}),
         },
-        coords={"n_beads": np.asarray(n_beads)},
+        coords={"method": methods, "n_beads": np.asarray(n_beads)},
     )
     ds.attrs.update(_bench_attrs({"spatial": scene}, repeats, np.inf))
     ds.attrs["tol"] = tol
@@ -471,6 +507,7 @@ def run_study(
             scene,
             [int(n) for n in spec["n_beads"]],
             float(spec["tol"]),
+            methods=spec.get("methods"),
             repeats=int(spec.get("repeats", 3)),
             progress=progress,
         )

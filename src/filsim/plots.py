@@ -140,22 +140,50 @@ def work_precision_figure(ds: xr.Dataset):
 
 
 def spatial_figure(ds: xr.Dataset):
-    """Theta after one period and cost per period against the number of beads."""
+    """Theta after one period, cost, steps and error per period against the number of beads."""
     n = ds["n_beads"].values
-    fig, (ax_t, ax_c) = plt.subplots(1, 2, figsize=(9.5, 4))
-    ax_t.semilogx(n, ds["theta"].values, "o-", base=2)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    (ax_t, ax_c), (ax_s, ax_e) = axes
+    if "theta_reference" in ds:
+        ax_t.semilogx(n, ds["theta_reference"].values, "ko-", base=2, label="reference")
+    methods = [str(m) for m in ds["method"].values] if "method" in ds.dims else [None]
+    for k, method in enumerate(methods):
+        sel = ds.isel(method=k) if method is not None else ds
+        label = method or "measured"
+        ax_t.semilogx(n, sel["theta"].values, ".:", base=2, label=f"{label} at tol")
+        wall = sel["wall_time"].values
+        (line,) = ax_c.plot(n, wall, "o-", label=label)
+        ok = np.isfinite(wall)
+        if ok.any():
+            first = np.argmax(ok)
+            guide = wall[first] * n / n[first]
+            ax_c.plot(n, guide, "--", color=line.get_color(), lw=0.7)
+        steps = sel["n_steps"].values.astype(float)
+        steps[steps < 0] = np.nan
+        ax_s.semilogx(n, steps, "o-", base=2, label=label)
+        if "error_half" in sel:
+            ax_e.plot(n, sel["error_half"].values, "o-", label=label)
+    tol = float(ds.attrs["tol"])
+    for ax in (ax_c, ax_e):
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
     ax_t.set_xlabel("N (beads)")
     ax_t.set_ylabel(r"$\Theta$ at t = T [rad]")
     ax_t.set_title("spatial convergence of Theta")
-    ax_c.loglog(n, ds["wall_time"].values, "o-", base=2, label="measured")
-    guide = ds["wall_time"].values[0] * n / n[0]
-    ax_c.loglog(n, guide, "k--", lw=0.8, base=2, label="slope 1 (linear in N)")
     ax_c.set_xlabel("N (beads)")
     ax_c.set_ylabel("wall time per period [s]")
-    ax_c.set_title(f"cost per period, tol {float(ds.attrs['tol']):g}")
-    ax_c.legend(fontsize=8)
-    for ax in (ax_t, ax_c):
+    ax_c.set_title(f"cost per period, tol {tol:g} (dashed: linear in N)")
+    ax_s.set_xlabel("N (beads)")
+    ax_s.set_ylabel("steps per period")
+    ax_s.set_ylim(bottom=0)
+    ax_s.set_title("steps per period")
+    ax_e.axhline(tol, color="k", lw=0.8, ls="--", label="tolerance")
+    ax_e.set_xlabel("N (beads)")
+    ax_e.set_ylabel("max bead error at T/2 [length]")
+    ax_e.set_title("error against the reference")
+    for ax in axes.ravel():
         ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 

@@ -195,6 +195,7 @@ properties:
         properties:
           mubar: {type: number, exclusiveMinimum: 0}
           n_beads: {type: array, minItems: 1, items: {type: integer, minimum: 3}}
+          methods: {type: array, minItems: 1, items: {type: string}}
           tol: {type: number, exclusiveMinimum: 0}
           repeats: {type: integer, minimum: 1, default: 3}
         required: [mubar, n_beads, tol]

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..model.jacobian import W_LOCAL
-from . import cash_karp, cvode, rosenbrock, wmethod
+from . import bdf, cash_karp, cvode, rosenbrock, wmethod
 from ._common import COUNTER_NAMES, N_COUNTERS, STATUS_MESSAGES, STATUS_OK
 
 __all__ = [
@@ -72,6 +72,10 @@ def _rosenbrock_method(tableau: rosenbrock.RosenbrockTableau, description: str) 
     return Method(tableau.name, tableau.order, True, description, advance)
 
 
+def _ndf_advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
+    return bdf.advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, W_LOCAL)
+
+
 METHODS: dict[str, Method] = {
     "cash_karp": Method(
         "cash_karp",
@@ -93,6 +97,14 @@ METHODS: dict[str, Method] = {
         "Rosenbrock W-method ROS34PW2, order 3, stiffly accurate; W = banded local-drag "
         "Jacobian (exact for local drag, an approximation for rotne_prager drag)",
         wmethod.advance,
+    ),
+    "ndf": Method(
+        "ndf",
+        bdf.ORDER,
+        True,
+        "variable-order NDF/BDF (orders 1-5, Shampine-Reichelt), simplified Newton with the "
+        "banded analytic Jacobian",
+        _ndf_advance,
     ),
     "cvode": Method(
         "cvode",

@@ -17,7 +17,7 @@ from filsim.simulate import SimulationError, observables, simulate
 def _paper_scene(n_beads: int, mubar: float, periods: int, **extra) -> Scene:
     """The paper's filament with N beads; d keeps its ratio to a = L/(N-1)."""
     length = 1.28
-    d = 0.005 * (n_beads - 1) / 255 if n_beads > 256 else 0.005
+    d = 0.005 * 255 / (n_beads - 1) if n_beads > 256 else 0.005
     overrides = {
         "filament.n_beads": n_beads,
         "filament.bead_diameter": d,

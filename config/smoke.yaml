@@ -81,6 +81,7 @@ cycles:
     rtol: 1.0e-10
     jvp: tangent
     steps_per_period: 2
+  points: []              # config.yaml's per-point searches are off this grid
   orbit_point:
     sigma: 1.0
     mubar: 3.35e+4

@@ -223,6 +223,23 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "all": 1,
     }
 
+    # a search setting for one point reruns that point's search only
+    smoke = yaml.safe_load((project / "config" / "smoke.yaml").read_text())
+    smoke["cycles"]["points"] = [{"sigma": 1.0, "mubar": 3.35e5, "search": {"p_max": 2}}]
+    (project / "config" / "changed.yaml").write_text(yaml.safe_dump(smoke, sort_keys=True))
+    jobs = _job_counts(_run(["-n", "--configfile", "config/changed.yaml"], project))
+    assert jobs == {"cycles": 1, "table2": 1, "leading_period_figure": 1, "all": 1}
+    # a key the search does not have stops the DAG; a point off the grid is reported
+    smoke["cycles"]["points"] = [{"sigma": 1.0, "mubar": 3.35e4, "search": {"p_mx": 2}}]
+    (project / "config" / "bad.yaml").write_text(yaml.safe_dump(smoke, sort_keys=True))
+    proc = _run(["-n", "--configfile", "config/bad.yaml"], project, check=False)
+    assert proc.returncode != 0 and "p_mx" in proc.stdout + proc.stderr
+    smoke["cycles"]["points"] = [{"sigma": 0.5, "mubar": 3.35e4, "search": {"p_max": 2}}]
+    (project / "config" / "bad.yaml").write_text(yaml.safe_dump(smoke, sort_keys=True))
+    proc = _run(["-n", "--configfile", "config/bad.yaml"], project)
+    assert "is not a grid point" in proc.stderr
+    assert "Nothing to be done" in proc.stdout + proc.stderr
+
     # changing a classification parameter reruns the classification, not the runs
     smoke = yaml.safe_load((project / "config" / "smoke.yaml").read_text())
     smoke["phases"]["tol"] = 0.05

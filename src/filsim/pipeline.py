@@ -54,6 +54,36 @@ def point_scene(base: dict[str, Any] | None, *, mubar: float, sigma: float, peri
     return canonical(scene.to_dict())
 
 
+def cycles_params(cycles: dict[str, Any], sigma: str | float, mubar: str | float) -> dict:
+    """The cycle-search settings of one grid point: ``cycles["search"]`` with the
+    ``search`` of the matching ``cycles["points"]`` entry laid over it.
+
+    A point matches when its ``sigma`` and ``mubar`` give the same
+    :func:`grid_label` as the arguments (file-name labels or numbers), so a
+    changed override reruns that point's search only. Raises ``ValueError``
+    for an override key that the search does not have, or for two entries
+    naming the same point.
+    """
+    params = dict(cycles.get("search", {}))
+    label = (grid_label(sigma), grid_label(mubar))
+    found = None
+    for entry in cycles.get("points", []) or []:
+        if (grid_label(entry["sigma"]), grid_label(entry["mubar"])) != label:
+            continue
+        if found is not None:
+            raise ValueError(f"cycles.points names sigma {label[0]}, mubar {label[1]} twice")
+        found = entry
+        unknown = sorted(set(entry.get("search", {})) - set(params))
+        if unknown:
+            raise ValueError(
+                f"cycles.points[sigma {label[0]}, mubar {label[1]}].search has unknown "
+                f"keys {unknown}; it may set: {sorted(params)}"
+            )
+    if found is not None:
+        params.update(found.get("search", {}))
+    return canonical(params)
+
+
 @contextlib.contextmanager
 def logged(path: str | Path) -> Iterator[None]:
     """Send stdout, stderr and the logging module to ``path`` for the block."""

@@ -185,7 +185,8 @@ def table2_comparison(cycle_files, p_max: int) -> list[dict]:
     Columns: the paper's periods; ours (converged, minimal, distinct); ours
     that are stable (all multipliers computed inside the unit circle); the
     paper's periods we confirm; the paper's periods up to ``p_max`` (the
-    longest we searched) that we did not find; the paper's longer ones (not
+    longest we searched: the file's own ``cycles.param.p_max`` where it
+    records one) that we did not find; the paper's longer ones (not
     searched); periods we found that the paper does not list; the seeds
     tried and how many converged; ``near_paper_tol``: the solved periods of
     attempts that did not reach our tolerance but ended below the paper's
@@ -215,7 +216,9 @@ def table2_comparison(cycle_files, p_max: int) -> list[dict]:
         near = sorted({int(q) for q in solved[failed & (residual <= PAPER_ACCEPT)]})
         cell = _paper_cell(mubar, sigma)
         paper = cell[0] if cell else ()
-        searched = [p for p in paper if p <= p_max]
+        # a point may have searched further than the rest (cycles.points)
+        point_p_max = int(ds.attrs.get("cycles.param.p_max", p_max))
+        searched = [p for p in paper if p <= point_p_max]
         rows.append(
             {
                 "mubar": mubar,
@@ -225,7 +228,7 @@ def table2_comparison(cycle_files, p_max: int) -> list[dict]:
                 "ours_stable": _join(sharkovskii_sorted(sorted(stable))),
                 "confirmed": _join([p for p in paper if p in ours]),
                 "not_found": _join([p for p in searched if p not in ours]),
-                "not_searched": _join([p for p in paper if p > p_max]),
+                "not_searched": _join([p for p in paper if p > point_p_max]),
                 "new": _join([p for p in ours if p not in paper]),
                 "seeds": int(ok.size),
                 "converged": int(ok.sum()),

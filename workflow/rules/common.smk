@@ -1,8 +1,10 @@
 # Shared pieces: config validation (defaults filled from the schema), the
 # grid of (mubar, sigma) points, wildcard constraints and input functions.
+import sys
+
 from snakemake.utils import validate
 
-from filsim.pipeline import canonical, grid_label, log_grid, point_scene
+from filsim.pipeline import canonical, cycles_params, grid_label, log_grid, point_scene
 
 validate(config, schema="../schemas/config.schema.yaml")
 
@@ -16,6 +18,17 @@ ORBIT_POINT = (
     grid_label(config["cycles"]["orbit_point"]["sigma"]),
     grid_label(config["cycles"]["orbit_point"]["mubar"]),
 )
+# per-point cycle-search settings: a bad key fails now, before any job runs; a
+# point off the grid (e.g. from config.yaml under another grid) is only reported
+for _point in config["cycles"]["points"]:
+    _label = (grid_label(_point["sigma"]), grid_label(_point["mubar"]))
+    cycles_params(config["cycles"], *_label)
+    if _label not in {(s, m) for s in SIGMAS for m in MUBARS} | {ORBIT_POINT}:
+        print(
+            f"cycles.points: sigma {_label[0]}, mubar {_label[1]} is not a grid point; "
+            "its search settings are unused",
+            file=sys.stderr,
+        )
 BIFURCATION_SIGMA = grid_label(config["bifurcation"]["sigma"])
 BIFURCATION_MUBARS = [grid_label(m) for m in log_grid(**config["bifurcation"]["mubar"])]
 

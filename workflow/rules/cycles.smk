@@ -17,7 +17,7 @@ rule cycles:
         mem_mb=2000,
         runtime=600,
     params:
-        cycles=canonical(config["cycles"]["search"]),
+        cycles=lambda wc: cycles_params(config["cycles"], wc.sigma, wc.mubar),
     script:
         "../scripts/cycles.py"
 

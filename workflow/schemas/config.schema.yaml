@@ -115,6 +115,18 @@ properties:
           picard_basis: {type: integer, minimum: 1}
           divisor_margin: {type: number, minimum: 0, default: 0.0}
           first_iter: {type: integer, minimum: 0, default: 5}
+      points:
+        description: per-point search settings laid over `search` (filsim.pipeline.cycles_params)
+        type: array
+        default: []
+        items:
+          type: object
+          additionalProperties: false
+          required: [sigma, mubar, search]
+          properties:
+            sigma: {type: number, exclusiveMinimum: 0}
+            mubar: {type: number, exclusiveMinimum: 0}
+            search: {type: object, minProperties: 1}
       orbit_point:
         type: object
         default: {}

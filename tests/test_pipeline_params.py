@@ -1,0 +1,33 @@
+"""Per-point settings of the cycle search (filsim.pipeline.cycles_params)."""
+
+from __future__ import annotations
+
+import pytest
+
+from filsim.pipeline import cycles_params
+
+CYCLES = {
+    "search": {"p_max": 3, "max_per_period": 1, "tol": 1e-9},
+    "points": [
+        {"sigma": 1.0, "mubar": 1.67e6, "search": {"p_max": 6, "max_per_period": 2}},
+    ],
+}
+
+
+def test_the_matching_point_gets_its_override_and_the_others_the_search():
+    assert cycles_params(CYCLES, "1", "1.67e+06") == {"max_per_period": 2, "p_max": 6, "tol": 1e-9}
+    # numbers and file-name labels name the same point
+    assert cycles_params(CYCLES, 1.0, 1670000.0) == cycles_params(CYCLES, "1", "1.67e+06")
+    assert cycles_params(CYCLES, "1", "2.23e+06") == CYCLES["search"]
+    assert cycles_params(CYCLES, "0.75", "1.67e+06") == CYCLES["search"]
+    # no points at all
+    assert cycles_params({"search": {"p_max": 3}}, "1", "3.35e+05") == {"p_max": 3}
+
+
+def test_bad_overrides_are_named():
+    bad_key = {**CYCLES, "points": [{"sigma": 1, "mubar": 1.67e6, "search": {"pmax": 6}}]}
+    with pytest.raises(ValueError, match=r"unknown keys \['pmax'\]"):
+        cycles_params(bad_key, "1", "1.67e+06")
+    twice = {**CYCLES, "points": CYCLES["points"] * 2}
+    with pytest.raises(ValueError, match="twice"):
+        cycles_params(twice, "1", "1.67e+06")

@@ -13,6 +13,14 @@ from filsim.cli import main as cli_main
 from filsim.scene import Scene
 from filsim.simulate import SimulationError, observables, simulate
 
+# the implicit methods of the product: each must hold up in every hard case
+IMPLICIT = ["rodas4", "ndf"]
+
+
+@pytest.fixture(params=IMPLICIT)
+def method(request) -> str:
+    return request.param
+
 
 def _paper_scene(n_beads: int, mubar: float, periods: int, **extra) -> Scene:
     """The paper's filament with N beads; d keeps its ratio to a = L/(N-1)."""
@@ -39,9 +47,9 @@ def _assert_sane(result, scene, max_strain):
     assert not obs["self_crossing"].any()
 
 
-def test_stiffest_paper_parameters_stay_stable():
+def test_stiffest_paper_parameters_stay_stable(method):
     # mubar 1.256e4 is the stiffest point of the paper (fastest rate ~1e8 per unit time)
-    scene = _paper_scene(256, 1.256e4, periods=3)
+    scene = _paper_scene(256, 1.256e4, periods=3, **{"integrator.method": method})
     result = simulate(scene)
     # penalty springs (K = 16) in the straight phase: strain is set by the tension of the
     # shear, (eta S L) L / H ~ 1e-3 here; noise in the initial state adds 1e-5 L / a
@@ -49,25 +57,28 @@ def test_stiffest_paper_parameters_stay_stable():
 
 
 @pytest.mark.slow
-def test_stiffest_paper_parameters_with_1024_beads():
-    scene = _paper_scene(1024, 1.256e4, periods=2)
+def test_stiffest_paper_parameters_with_1024_beads(method):
+    scene = _paper_scene(1024, 1.256e4, periods=2, **{"integrator.method": method})
     result = simulate(scene)
     _assert_sane(result, scene, max_strain=0.05)
 
 
-def test_much_stiffer_spring_is_affordable_and_keeps_length():
-    scene = _paper_scene(64, 3.35e5, periods=2, **{"filament.K": 1.0e4})
+def test_much_stiffer_spring_is_affordable_and_keeps_length(method):
+    scene = _paper_scene(
+        64, 3.35e5, periods=2, **{"filament.K": 1.0e4, "integrator.method": method}
+    )
     result = simulate(scene)
     obs = observables(result.sample_positions, scene)
     # after the initial noise has relaxed, bond strain scales as 1/K: below 1e-4 for K = 1e4
     assert obs["max_bond_strain"][4:].max() < 1e-4
-    soft = simulate(_paper_scene(64, 3.35e5, periods=2))
+    soft = simulate(_paper_scene(64, 3.35e5, periods=2, **{"integrator.method": method}))
     soft_obs = observables(soft.sample_positions, soft.scene)
     assert soft_obs["max_bond_strain"][4:].max() > 10 * obs["max_bond_strain"][4:].max()
 
 
-def test_inextensible_option_keeps_length_and_refuses_explicit_method():
-    scene = _paper_scene(32, 3.35e5, periods=1, **{"filament.inextensible": True})
+def test_inextensible_option_keeps_length_and_refuses_explicit_method(method):
+    extra = {"filament.inextensible": True, "integrator.method": method}
+    scene = _paper_scene(32, 3.35e5, periods=1, **extra)
     result = simulate(scene)
     obs = observables(result.sample_positions, scene)
     assert np.abs(obs["length"][2:] / 1.28 - 1).max() < 1e-4
@@ -75,13 +86,14 @@ def test_inextensible_option_keeps_length_and_refuses_explicit_method():
         scene.replace({"integrator.method": "cash_karp"})
 
 
-def _straight_phase_length_drift(periods: int) -> float:
+def _straight_phase_length_drift(periods: int, method: str) -> float:
     scene = Scene().replace(
         {
             "filament.n_beads": 16,
             "filament.mubar": 1.0e3,
             "record.periods": periods,
             "record.observables": ["length"],
+            "integrator.method": method,
             "integrator.rtol": 1e-7,
             "integrator.atol": 1e-7,
         }
@@ -93,14 +105,14 @@ def _straight_phase_length_drift(periods: int) -> float:
     return float(np.abs(length[10:] - length[10]).max())
 
 
-def test_long_straight_phase_run_has_no_length_drift():
+def test_long_straight_phase_run_has_no_length_drift(method):
     # 1e3 periods: drift stays at the level of the per-period error (tolerance 1e-7)
-    assert _straight_phase_length_drift(1000) < 1e-7
+    assert _straight_phase_length_drift(1000, method) < 1e-7
 
 
 @pytest.mark.slow
-def test_ten_thousand_periods_without_length_drift():
-    assert _straight_phase_length_drift(10_000) < 1e-7
+def test_ten_thousand_periods_without_length_drift(method):
+    assert _straight_phase_length_drift(10_000, method) < 1e-7
 
 
 def _hairpin(n_beads: int, rest: float, gap: float) -> np.ndarray:
@@ -113,7 +125,7 @@ def _hairpin(n_beads: int, rest: float, gap: float) -> np.ndarray:
     return np.vstack([left, tip, right])
 
 
-def test_sharp_nearly_touching_hairpin_relaxes_without_blow_up(tmp_path):
+def test_sharp_nearly_touching_hairpin_relaxes_without_blow_up(tmp_path, method):
     n, length = 40, 1.28
     rest = length / (n - 1)
     pos = _hairpin(n, rest, gap=0.01)  # two bead diameters
@@ -129,6 +141,7 @@ def test_sharp_nearly_touching_hairpin_relaxes_without_blow_up(tmp_path):
             "initial.file": str(csv),
             "record.periods": 1,
             "record.samples_per_period": 10,
+            "integrator.method": method,
         }
     )
     result = simulate(scene)

@@ -166,7 +166,7 @@ cycles:
                           # Floquet multipliers use rtol (at 1e-8 the leading one is 3e-3 off)
   points:                 # searches that go further than `search` at single grid points
     - sigma: 1.0          # the paper's fig.-3 point (period 3 claimed there): periods up
-      mubar: 1.67e+6      # to 6 with two seeds each (about 45 min on one core)
+      mubar: 1.67e+6      # to 6 with two seeds each (38 min on one core)
       search: {p_max: 6, max_per_period: 2}
   orbit_point:            # fig. 3A-B. The paper draws a period-3 orbit at sigma 1, mubar 1.67e6;
     sigma: 0.75           # at N = 256 every period-3 solve there that converged (9 of 10 seeds

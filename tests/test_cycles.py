@@ -939,3 +939,25 @@ def test_find_cycles_polishes_a_near_miss_with_the_accurate_jacobian():
     assert not any("shooting points per period next" in line for line in lines)
     assert r.residual_norm < 1e-14 < plain[0].residual_norm
     assert r.n_iter <= 6 + 2
+
+
+def test_cycle_search_of_a_run_made_with_ndf_maps_with_rodas4(tmp_path):
+    """The map's tangent equations follow a Rosenbrock scheme: a run made with ndf is
+    searched on the same map integrated with rodas4 (the straight fixed point here)."""
+    from filsim.io import read_dataset
+    from filsim.pipeline import cycles_run_to_file, simulate_scene_to_file
+
+    scene = Scene.from_dict(STRAIGHT).replace(
+        {"integrator.method": "ndf", "integrator.rtol": 1e-8, "integrator.atol": 1e-8}
+    )
+    scene = scene.replace({"record.periods": 6})
+    run_path, out = tmp_path / "run.nc", tmp_path / "cycles.nc"
+    simulate_scene_to_file(scene.to_dict(), run_path)
+    params = {
+        "transient": 2, "p_max": 1, "threshold": 10.0, "max_per_period": 1, "max_iter": 8,
+        "tol": 1e-9, "rtol": 1e-10, "jvp": "tangent", "floquet": 2,
+    }  # fmt: skip
+    cycles_run_to_file(run_path, params, out)
+    ds = read_dataset(out)
+    assert ds.attrs["integrator.method"] == "rodas4"
+    assert bool(ds["success"].values[0]) and ds["residual"].values[0] <= 1e-9

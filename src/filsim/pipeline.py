@@ -262,10 +262,16 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
 
     from .cycles import ShapeMap, cycles_dataset, find_cycles
     from .io import read_run, scene_attrs, scene_from_dataset, write_dataset
+    from .tangent import TANGENT_METHODS
 
     run = read_run(run_path)
     rtol = float(params["rtol"])
     scene = scene_from_dataset(run).replace({"integrator.rtol": rtol, "integrator.atol": rtol})
+    if params["jvp"] == "tangent" and scene.integrator.method not in TANGENT_METHODS:
+        # the map's tangent equations follow a Rosenbrock scheme; the map of a run made
+        # with another method (ndf, cvode) is the same map, integrated with rodas4
+        print(f"{run_path}: run made with {scene.integrator.method}; the map uses rodas4")
+        scene = scene.replace({"integrator.method": "rodas4"})
     fmap = ShapeMap(
         scene,
         jvp_method=params["jvp"],

@@ -168,6 +168,15 @@ cycles:
     - sigma: 1.0          # the paper's fig.-3 point (period 3 claimed there): periods up
       mubar: 1.67e+6      # to 6 with two seeds each (38 min on one core)
       search: {p_max: 6, max_per_period: 2}
+    # periods up to 6 where the paper lists 4, 5 or 6 (one seed each; 1.5-14 min per point)
+    - {sigma: 0.75, mubar: 9.57e+4, search: {p_max: 6}}
+    - {sigma: 1.0, mubar: 9.57e+4, search: {p_max: 6}}
+    - {sigma: 0.75, mubar: 1.67e+5, search: {p_max: 6}}
+    - {sigma: 1.0, mubar: 2.23e+5, search: {p_max: 6}}
+    - {sigma: 0.75, mubar: 3.35e+5, search: {p_max: 6}}
+    - {sigma: 1.0, mubar: 4.47e+5, search: {p_max: 6}}
+    - {sigma: 0.75, mubar: 6.70e+5, search: {p_max: 6}}
+    - {sigma: 1.0, mubar: 9.57e+5, search: {p_max: 6}}
   orbit_point:            # fig. 3A-B. The paper draws a period-3 orbit at sigma 1, mubar 1.67e6;
     sigma: 0.75           # at N = 256 every period-3 solve there that converged (9 of 10 seeds
     mubar: 3.35e+5        # from two runs) landed on a buckled period-1 orbit (multiplier 1.016),

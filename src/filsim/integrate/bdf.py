@@ -70,8 +70,8 @@ from ._common import (
 )
 from .banded import PIVOT_THRESHOLD, any_interchange, band_lu, band_solve_known, iteration_matrix
 
-ORDER = 5  # highest order used
 MAX_ORDER = 5
+ORDER = MAX_ORDER  # the order the registry reports: the highest used
 NEWTON_MAXITER = 4
 # Klopfenstein's NDF coefficients, kappa_k for k = 1..5 (index 0 unused; the
 # order-5 formula is the BDF, as in Shampine & Reichelt).
@@ -132,21 +132,13 @@ def rescale_differences(diffs, order, factor, work, scratch):
 
 
 @njit(cache=True, error_model="numpy")
-def _scaled_rms(v, scale):
-    acc = 0.0
-    for i in range(v.shape[0]):
-        e = v[i] / scale[i]
-        acc += e * e
-    return np.sqrt(acc / v.shape[0])
-
-
-@njit(cache=True, error_model="numpy")
 def _newton(
     t,
     y_pred,
     psi,
     inv_c,
-    scale,
+    rtol,
+    atol,
     newton_tol,
     corr,
     y_iter,
@@ -164,7 +156,7 @@ def _newton(
     """Simplified Newton on ``G(d) = d + psi - c f(t, y_pred + d)`` from ``d = corr``.
 
     ``corr`` is updated in place; returns whether the iteration converged, judged
-    by its contraction rate (the norm is the RMS of the correction over ``scale``).
+    by its contraction rate (the norm is :func:`error_norm` scaled by ``y_pred``).
     """
     n = corr.shape[0]
     norm_old = 0.0
@@ -180,7 +172,7 @@ def _newton(
             delta[i] = f_eval[i] - (psi[i] + corr[i]) * inv_c
         band_solve_known(lu, n, half, pivots, row_end, delta, swapped)
         counters[C_SOLVE] += 1
-        norm = _scaled_rms(delta, scale)
+        norm = error_norm(delta, y_pred, y_pred, rtol, atol)
         if it > 0:
             rate = norm / norm_old
             # diverging, or too slow to meet the tolerance in the iterations left
@@ -218,7 +210,7 @@ def initial_step(t, y, f0, t1, rtol, atol, fparams, iparams, y_tmp, f_tmp, count
     return max(min(100.0 * h0, h1, t1 - t), 100.0 * min_step(t))
 
 
-@njit(error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_kind):
     """Integrate ``y`` in place from ``t0`` to exactly ``t1`` with the variable-order NDF.
 
@@ -243,7 +235,6 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
     corr = np.empty(n)
     delta = np.empty(n)
     f_eval = np.empty(n)
-    scale = np.empty(n)
     t = t0
     if not t1 > t0:
         return STATUS_OK, h, t
@@ -287,8 +278,6 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
             for i in range(n):
                 y_pred[i] += row[i]
                 psi[i] += coef * row[i]
-        for i in range(n):
-            scale[i] = atol + rtol * abs(y_pred[i])
         c = h / a_k
         inv_c = 1.0 / c
         converged = False
@@ -321,7 +310,8 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
                 y_pred,
                 psi,
                 inv_c,
-                scale,
+                rtol,
+                atol,
                 newton_tol,
                 corr,
                 y_new,

@@ -20,6 +20,10 @@ def test_the_matching_point_gets_its_override_and_the_others_the_search():
     assert cycles_params(CYCLES, 1.0, 1670000.0) == cycles_params(CYCLES, "1", "1.67e+06")
     assert cycles_params(CYCLES, "1", "2.23e+06") == CYCLES["search"]
     assert cycles_params(CYCLES, "0.75", "1.67e+06") == CYCLES["search"]
+    # a stage the common search leaves off can be switched on at one point
+    polish = {**CYCLES, "points": [{"sigma": 1, "mubar": 1.67e6, "search": {"polish_iter": 2}}]}
+    assert cycles_params(polish, "1", "1.67e+06")["polish_iter"] == 2
+    assert "polish_iter" not in cycles_params(polish, "1", "2.23e+06")
     # no points at all
     assert cycles_params({"search": {"p_max": 3}}, "1", "3.35e+05") == {"p_max": 3}
 

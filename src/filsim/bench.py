@@ -344,7 +344,7 @@ def spatial_study(
     bead diameter is scaled with the bond length (``d/a`` fixed) so that the
     drag per unit length, and hence the continuum limit, stays the same.
     """
-    from .shape import theta
+    from .shape import contour_length, theta
 
     say = progress or (lambda msg: None)
     methods = list(methods) if methods else [scene.integrator.method]
@@ -373,7 +373,7 @@ def spatial_study(
             if len(run.states) == 2:
                 end = run.states[-1].reshape(n, sc.filament.dim)
                 thetas[mi, ni] = theta(end)
-                lengths[mi, ni] = float(np.linalg.norm(np.diff(end, axis=0), axis=1).sum())
+                lengths[mi, ni] = contour_length(end)
                 if len(ref.states) == 2:
                     err_half[mi, ni] = np.abs(run.states[0] - ref.states[0]).max()
                     err_period[mi, ni] = np.abs(run.states[1] - ref.states[1]).max()

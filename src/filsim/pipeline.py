@@ -54,6 +54,11 @@ def point_scene(base: dict[str, Any] | None, *, mubar: float, sigma: float, peri
     return canonical(scene.to_dict())
 
 
+# search keys without a schema default (left out, they keep the params of older
+# searches); a point may still set them
+OPTIONAL_SEARCH_KEYS = ("picard_basis", "picard_iter", "polish_iter")
+
+
 def cycles_params(cycles: dict[str, Any], sigma: str | float, mubar: str | float) -> dict:
     """The cycle-search settings of one grid point: ``cycles["search"]`` with the
     ``search`` of the matching ``cycles["points"]`` entry laid over it.
@@ -73,11 +78,11 @@ def cycles_params(cycles: dict[str, Any], sigma: str | float, mubar: str | float
         if found is not None:
             raise ValueError(f"cycles.points names sigma {label[0]}, mubar {label[1]} twice")
         found = entry
-        unknown = sorted(set(entry.get("search", {})) - set(params))
+        unknown = sorted(set(entry.get("search", {})) - set(params) - set(OPTIONAL_SEARCH_KEYS))
         if unknown:
             raise ValueError(
                 f"cycles.points[sigma {label[0]}, mubar {label[1]}].search has unknown "
-                f"keys {unknown}; it may set: {sorted(params)}"
+                f"keys {unknown}; it may set: {sorted(set(params) | set(OPTIONAL_SEARCH_KEYS))}"
             )
     if found is not None:
         params.update(found.get("search", {}))

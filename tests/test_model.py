@@ -12,7 +12,12 @@ import pytest
 
 from filsim.integrate.banded import band_matvec
 from filsim.model.forces import elastic_energy, elastic_forces
-from filsim.model.jacobian import band_to_dense, half_bandwidth, jacobian_band
+from filsim.model.jacobian import (
+    band_to_dense,
+    half_bandwidth,
+    jacobian_band,
+    jacobian_band_tension_from,
+)
 from filsim.model.rhs import (
     P_KBEND,
     P_KSTRETCH,
@@ -226,6 +231,51 @@ def test_band_jacobian_matches_finite_differences(make_scene, bent_chain, dim, f
             c = r + k - half
             if c < 0 or c >= n:
                 assert band[r, k] == 0.0
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_jacobian_with_tension_from_another_state(make_scene, bent_chain, dim):
+    """Taking the springs' tension from another state changes only each spring's
+    transverse stiffness: by mu0 k_stretch (a/l_t - a/l) (I - u u^T) on its bond block,
+    mapped to the beads through b_i = R_{i+1} - R_i; from the same state it is
+    jacobian_band itself, to the bit."""
+    _, fparams, iparams = _model(make_scene, dim)
+    a = fparams[P_REST]
+    flat = bent_chain(N_BEADS, dim, a).ravel()
+    n = flat.size
+    half = half_bandwidth(dim)
+    t = 0.3
+    plain = np.empty((n, 2 * half + 1))
+    jacobian_band(t, flat, fparams, iparams, plain)
+    same = np.full((n, 2 * half + 1), np.nan)
+    jacobian_band_tension_from(t, flat, flat, fparams, iparams, same)
+    assert np.array_equal(same, plain)
+
+    rng = np.random.default_rng(3)
+    other = flat + 0.05 * a * rng.standard_normal(n)
+    split = np.full((n, 2 * half + 1), np.nan)
+    jacobian_band_tension_from(t, flat, other, fparams, iparams, split)
+    beads, beads_t = flat.reshape(-1, dim), other.reshape(-1, dim)
+    bonds, bonds_t = np.diff(beads, axis=0), np.diff(beads_t, axis=0)
+    lengths, lengths_t = np.linalg.norm(bonds, axis=1), np.linalg.norm(bonds_t, axis=1)
+    n_bonds = N_BEADS - 1
+    incidence = np.zeros((n_bonds * dim, n))  # bond vectors from bead positions
+    for i in range(n_bonds):
+        for c in range(dim):
+            incidence[dim * i + c, dim * (i + 1) + c] = 1.0
+            incidence[dim * i + c, dim * i + c] = -1.0
+    blocks = np.zeros((n_bonds * dim, n_bonds * dim))
+    for i in range(n_bonds):
+        u = bonds[i] / lengths[i]
+        shift = fparams[P_MU0] * fparams[P_KSTRETCH] * (a / lengths_t[i] - a / lengths[i])
+        blocks[dim * i : dim * (i + 1), dim * i : dim * (i + 1)] = shift * (
+            np.eye(dim) - np.outer(u, u)
+        )
+    expected = incidence.T @ blocks @ incidence
+    got = band_to_dense(split, n, half) - band_to_dense(plain, n, half)
+    scale = np.max(np.abs(band_to_dense(plain, n, half)))
+    assert np.max(np.abs(got - expected)) <= 1e-12 * scale
+    assert np.max(np.abs(expected)) > 1e-3 * scale  # the check sees a real change
 
 
 def test_jacobian_of_shear_is_the_shear_rate(make_scene):

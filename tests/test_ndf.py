@@ -186,13 +186,18 @@ def test_steps_are_held_by_accuracy_not_by_stiffness():
     assert max(steps) < 2 * min(steps), steps
 
 
-def test_steps_grow_slowly_with_resolution():
-    """From N = 64 to 512 (stiffness x 64) the NDF's steps per period rise by less than 1.4x
-    (measured 100 -> 115 at mubar 3.35e4, tolerance 1e-6), where rodas4's rise 3.3x."""
-    steps = {}
-    for n_beads in (64, 512):
+def test_newton_cost_stays_flat_with_resolution():
+    """From N = 64 to 1024 (spring stiffness x 256) the NDF's steps per period rise by
+    less than 1.2x and its right-hand sides per step by less than 1.15x (measured at mubar
+    3.35e4, tolerance 1e-6: 87 -> 95 steps, 2.53 -> 2.48 per step; rodas4's steps rise
+    5x). With the Newton matrix built from the predictor's own tension, and reused after
+    a rejection, it was 87 -> 125 steps and 2.40 -> 3.17 right-hand sides per step."""
+    steps, rhs_per_step = {}, {}
+    for n_beads in (64, 1024):
         _, fparams, iparams, y0, period = paper_filament(n_beads, 3.35e4)
         _, status, _, _, counters = run(y0, fparams, iparams, 0.0, period, 1e-6)
         assert status == STATUS_OK
         steps[n_beads] = counters[C_STEPS]
-    assert steps[512] < 1.4 * steps[64], steps
+        rhs_per_step[n_beads] = counters[C_RHS] / counters[C_STEPS]
+    assert steps[1024] < 1.2 * steps[64], steps
+    assert rhs_per_step[1024] < 1.15 * rhs_per_step[64], rhs_per_step

@@ -37,9 +37,27 @@ Why a Jacobian every step: the stiff stretching springs are geometrically
 nonlinear, so a Jacobian from an earlier step lets the Newton iteration
 stall on most steps. Kept across steps and refreshed on a stall (scipy's BDF
 strategy), it was re-evaluated on 87 % of the steps anyway, and the period
-cost 1.35x more (N = 256, mubar 3.35e4, tolerance 1e-6). It is evaluated at
-the predictor, and once more at the last iterate if the iteration stalls;
-a second stall halves the step.
+cost 1.35x more (N = 256, mubar 3.35e4, tolerance 1e-6). Where it is taken:
+
+* the first Jacobian of an attempt has the predictor's bond directions but
+  the springs' tension of the last accepted state
+  (:func:`filsim.model.jacobian.jacobian_band_tension_from`). The predictor's
+  bond lengths carry its truncation error, which at stiff springs is larger
+  than the physical extension: its own tension is wrong by a large factor,
+  often in sign, and the iteration diverged from it on most of the stalls
+  at large N. The accepted state's directions lag by a step, which is worse
+  (1.6 Jacobians per step instead of 1.0 at N = 64);
+* if the iteration stalls, one more Jacobian, entirely at its last iterate
+  (whose bond lengths Newton has corrected), and the iteration goes on from
+  there; a second stall halves the step;
+* after any rejection the next attempt starts with a fresh Jacobian: the
+  one left behind may come from the iterate of a diverging iteration, and
+  reusing it had the retries stall down to an eighth of the step.
+
+Together these keep Newton's cost per step flat in N: at mubar 3.35e4,
+tolerance 1e-6, two calls per period, N = 64 and 1024 take 100 and 108
+steps, 2.5 and 2.4 right-hand sides and 1.1 Jacobians per step (before:
+100 and 140 steps, 2.4 and 3.4 right-hand sides, 1.0 and 1.4 Jacobians).
 
 Each call starts afresh at order 1 (the ``advance`` contract carries only
 the state), with a step estimated from the first two right-hand sides.
@@ -50,7 +68,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..model.jacobian import approximate_jacobian
+from ..model.jacobian import W_LOCAL, approximate_jacobian, jacobian_band_tension_from
 from ..model.rhs import I_DIM, rhs
 from ._common import (
     C_JAC,
@@ -292,7 +310,10 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
             if need_jac:
                 for i in range(n):
                     y_new[i] = y_pred[i] + corr[i]
-                approximate_jacobian(t_new, y_new, fparams, iparams, w_kind, row_sums, jac)
+                if attempt_jac == 0 and w_kind == W_LOCAL:
+                    jacobian_band_tension_from(t_new, y_new, y, fparams, iparams, jac)
+                else:
+                    approximate_jacobian(t_new, y_new, fparams, iparams, w_kind, row_sums, jac)
                 counters[C_JAC] += 1
                 need_jac = False
                 lu_c = -1.0
@@ -331,6 +352,7 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
         if not converged:
             # a fresh Jacobian did not help: halve the step
             counters[C_REJECTED] += 1
+            need_jac = True
             rescale_differences(diffs, order, 0.5, work, scratch)
             h *= 0.5
             n_equal = 0
@@ -343,6 +365,7 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
         en = error_norm(delta, y, y_new, rtol, atol)
         if not np.isfinite(en):
             counters[C_REJECTED] += 1
+            need_jac = True
             rescale_differences(diffs, order, MIN_FACTOR, work, scratch)
             h *= MIN_FACTOR
             n_equal = 0
@@ -351,6 +374,7 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
             continue
         if en > 1.0:
             counters[C_REJECTED] += 1
+            need_jac = True
             factor = max(MIN_FACTOR, 0.9 * en ** (-1.0 / (order + 1)))
             rescale_differences(diffs, order, factor, work, scratch)
             h *= factor

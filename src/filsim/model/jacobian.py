@@ -61,13 +61,31 @@ def jacobian_band(t, positions, fparams, iparams, jac):
     # the body is inlined with the dimension as a constant, so that the
     # small per-bead loops over components unroll
     if iparams[I_DIM] == 2:
-        _jacobian_band_body(t, positions, fparams, iparams, jac, 2)
+        _jacobian_band_body(t, positions, positions, False, fparams, iparams, jac, 2)
     else:
-        _jacobian_band_body(t, positions, fparams, iparams, jac, 3)
+        _jacobian_band_body(t, positions, positions, False, fparams, iparams, jac, 3)
+
+
+@njit(cache=True, error_model="numpy")
+def jacobian_band_tension_from(t, positions, tension_positions, fparams, iparams, jac):
+    """:func:`jacobian_band` at ``positions`` with the springs' tension from ``tension_positions``.
+
+    Only the springs' transverse stiffness ``k_stretch (1 - a/l)`` (tension over
+    length) changes: ``l`` is the bond length in ``tension_positions``. Why an
+    implicit solver wants this: with stiff springs the physical extension
+    ``l - a`` is tiny, so a predicted state whose bond lengths are off by its
+    own truncation error has a tension that is wrong by a large factor, often
+    in sign; a Newton matrix built from it is far from the true one. The
+    bond directions, bending and flow terms still come from ``positions``.
+    """
+    if iparams[I_DIM] == 2:
+        _jacobian_band_body(t, positions, tension_positions, True, fparams, iparams, jac, 2)
+    else:
+        _jacobian_band_body(t, positions, tension_positions, True, fparams, iparams, jac, 3)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _jacobian_band_body(t, positions, fparams, iparams, jac, dim):
+def _jacobian_band_body(t, positions, tension_positions, split_tension, fparams, iparams, jac, dim):
     n_beads = iparams[I_NBEADS]
     half = 3 * dim - 1
     n = n_beads * dim
@@ -90,8 +108,19 @@ def _jacobian_band_body(t, positions, fparams, iparams, jac, dim):
     inv_lengths = np.empty(n_bonds)
     for i in range(n_bonds):
         inv_lengths[i] = 1.0 / bond_lengths[i]
+    # rest / l of each spring, from tension_positions where asked
+    rest_ratios = np.empty(n_bonds)
     for i in range(n_bonds):
-        ratio = rest * inv_lengths[i]
+        if split_tension:
+            norm2 = 0.0
+            for c in range(dim):
+                diff = tension_positions[dim * (i + 1) + c] - tension_positions[dim * i + c]
+                norm2 += diff * diff
+            rest_ratios[i] = rest * (1.0 / np.sqrt(norm2))
+        else:
+            rest_ratios[i] = rest * inv_lengths[i]
+    for i in range(n_bonds):
+        ratio = rest_ratios[i]
         for a in range(dim):
             for b in range(dim):
                 val = ratio * unit_bonds[i, a] * unit_bonds[i, b]

@@ -23,6 +23,7 @@ from filsim.cycles import (
     IteratedMap,
     MapError,
     ShapeMap,
+    closest_returns,
     cycles_dataset,
     deduplicate,
     fd_jvp,
@@ -560,6 +561,25 @@ def test_find_cycles_on_logistic_trajectory():
         assert np.allclose(r.floquet, results[0].floquet)
 
 
+def test_closest_returns_of_a_period_three_sequence():
+    """A sequence that repeats A, B, C returns exactly after 3 and 6 steps; after 1, 2,
+    4, 5 its closest return is the smallest of the relative distances between its
+    shapes, each divided by the norm of the earlier one. Straight shapes (norm 0) and
+    lags longer than the trajectory give NaN."""
+    rng = np.random.default_rng(5)
+    a, b, c = rng.standard_normal((3, 7))
+    shapes = np.array([a, b, c] * 4)
+    got = closest_returns(shapes, 12)
+    rel = lambda u, v: np.linalg.norm(v - u) / np.linalg.norm(u)  # noqa: E731
+    one = min(rel(a, b), rel(b, c), rel(c, a))
+    two = min(rel(a, c), rel(b, a), rel(c, b))
+    assert got[2] == 0.0 and got[5] == 0.0 and got[8] == 0.0
+    assert np.isclose(got[0], one) and np.isclose(got[3], one)
+    assert np.isclose(got[1], two) and np.isclose(got[4], two)
+    assert np.isnan(got[11])  # 12 shapes: no pair 12 apart
+    assert np.isnan(closest_returns(np.zeros((5, 7)), 2)).all()
+
+
 def test_cycles_dataset_round_trip(tmp_path):
     res = periodic_orbit(henon_map(), np.array([0.9, -0.1]), 2, tol=1e-14)
     fixed = periodic_orbit(henon_map(), np.array([0.6, 0.2]), 1, tol=1e-14)
@@ -615,6 +635,15 @@ def test_table2_comparison_with_the_paper(tmp_path):
     assert row["seeds"] == len(found) + 2 and row["converged"] == len(found)
     assert failed.residual_norm > 2e-2
     assert row["near_paper_tol"] == "2" and row["best_failed_residual"] == 1e-4
+    assert row["closest_return"] == "-"  # the file records none
+    with_returns = (
+        read_dataset(path)
+        .assign(closest_return=("return_period", [0.5, np.nan, 0.0123]))
+        .assign_coords(return_period=[1, 2, 3])
+    )
+    write_dataset(with_returns, tmp_path / "r.nc")
+    (row,) = table2_comparison([tmp_path / "r.nc"], p_max=3)
+    assert row["closest_return"] == "1:0.5 3:0.012"
     # the starred cells of the paper keep their star; every grid cell is in the table
     write_dataset(
         cycles_dataset([failed], {"derived.mubar": 3.35e7, "flow.sigma": 0.75}), tmp_path / "d.nc"
@@ -960,4 +989,7 @@ def test_cycle_search_of_a_run_made_with_ndf_maps_with_rodas4(tmp_path):
     cycles_run_to_file(run_path, params, out)
     ds = read_dataset(out)
     assert ds.attrs["integrator.method"] == "rodas4"
+    # the trajectory's own closest return, one per searched period
+    assert ds["closest_return"].dims == ("return_period",)
+    assert list(ds["return_period"].values) == [1]
     assert bool(ds["success"].values[0]) and ds["residual"].values[0] <= 1e-9

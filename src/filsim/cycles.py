@@ -102,6 +102,7 @@ __all__ = [
     "newton_picard",
     "orbit_points",
     "periodic_orbit",
+    "closest_returns",
     "recurrence_seeds",
     "same_orbit",
     "segment_lengths",
@@ -1683,6 +1684,31 @@ def recurrence_seeds(
         found.sort(key=lambda s: s.distance)
         seeds.extend(found[:max_per_period] if max_per_period else found)
     return seeds
+
+
+def closest_returns(shapes, p_max: int) -> np.ndarray:
+    """Smallest relative return distance of a trajectory for each ``p = 1..p_max``.
+
+    ``shapes`` (M, n) are the stroboscopic shapes (curvature at the joints);
+    entry ``p - 1`` is ``min_n |k_{n+p} - k_n| / |k_n|``: the relative
+    residual, in the paper's norm (shape only), that a period-``p`` Newton
+    solve starts from at the trajectory's best seed. Near a chaotic attractor
+    every ``p`` returns to some distance; an acceptance threshold at or above
+    that distance cannot tell an orbit from a near return. NaN where the
+    trajectory is shorter than ``p + 1`` or every shape is straight.
+    """
+    k = np.atleast_2d(np.asarray(shapes, dtype=np.float64))
+    norms = np.linalg.norm(k, axis=1)
+    out = np.full(int(p_max), np.nan)
+    for p in range(1, int(p_max) + 1):
+        if k.shape[0] <= p:
+            break
+        base = norms[:-p]
+        bent = base > 0.0
+        if bent.any():
+            dist = np.linalg.norm(k[p:] - k[:-p], axis=1)
+            out[p - 1] = float(np.min(dist[bent] / base[bent]))
+    return out
 
 
 def _report(say, r, how):

@@ -265,7 +265,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     """
     import numpy as np
 
-    from .cycles import ShapeMap, cycles_dataset, find_cycles
+    from .cycles import ShapeMap, closest_returns, cycles_dataset, find_cycles
     from .io import read_run, scene_attrs, scene_from_dataset, write_dataset
     from .tangent import TANGENT_METHODS
 
@@ -312,7 +312,19 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     attrs.update({f"cycles.param.{k}": v for k, v in params.items()})
     attrs["cycles.unique_periods"] = ",".join(str(r.period) for r in unique)
     attrs["run_file"] = str(run_path)
-    write_dataset(cycles_dataset(results, attrs), output)
+    ds = cycles_dataset(results, attrs)
+    p_max = int(params["p_max"])
+    shapes = np.asarray(run["curvature"].values)[int(params["transient"]) :]
+    ds["closest_return"] = (("return_period",), closest_returns(shapes, p_max))
+    ds["closest_return"].attrs.update(
+        {
+            "long_name": "smallest relative return of the trajectory's shape after p periods, "
+            "min_n |kappa_{n+p} - kappa_n| / |kappa_n| (the paper's residual norm)",
+            "units": "1",
+        }
+    )
+    ds = ds.assign_coords(return_period=np.arange(1, p_max + 1))
+    write_dataset(ds, output)
     print(f"{run_path}: {len(results)} attempts, unique periods {[r.period for r in unique]}")
 
 

@@ -192,7 +192,9 @@ def table2_comparison(cycle_files, p_max: int) -> list[dict]:
     attempts that did not reach our tolerance but ended below the paper's
     acceptance, a relative residual of ``PAPER_ACCEPT`` = 2e-2 (such an
     attempt would have counted as an orbit there), and the smallest
-    residual of a failed attempt.
+    residual of a failed attempt; ``closest_return``: for each searched
+    period, the trajectory's own smallest relative return in the paper's
+    norm (:func:`filsim.cycles.closest_returns`), where the file records it.
     """
     from .cycles import sharkovskii_sorted
     from .io import read_dataset
@@ -234,10 +236,19 @@ def table2_comparison(cycle_files, p_max: int) -> list[dict]:
                 "converged": int(ok.sum()),
                 "near_paper_tol": _join(near),
                 "best_failed_residual": float(residual[failed].min()) if failed.any() else "-",
+                "closest_return": _returns(ds),
             }
         )
     rows.sort(key=lambda r: (r["mubar"], r["sigma"]))
     return rows
+
+
+def _returns(ds) -> str:
+    if "closest_return" not in ds:
+        return "-"
+    lags = ds["return_period"].values
+    dist = ds["closest_return"].values
+    return " ".join(f"{int(p)}:{d:.2g}" for p, d in zip(lags, dist, strict=True) if np.isfinite(d))
 
 
 def write_table2_comparison(cycle_files, csv_path, p_max: int) -> list[dict]:

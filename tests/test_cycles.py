@@ -992,4 +992,16 @@ def test_cycle_search_of_a_run_made_with_ndf_maps_with_rodas4(tmp_path):
     # the trajectory's own closest return, one per searched period
     assert ds["closest_return"].dims == ("return_period",)
     assert list(ds["return_period"].values) == [1]
+    assert ds.attrs["cycles.n_strobes"] == 7 - 2
+
+    # extend_periods integrates on from the run's last state: the same trajectory as a
+    # longer run, to the run's tolerance (the step control restarts at the join)
+    extended, longer = tmp_path / "extended.nc", tmp_path / "longer.nc"
+    cycles_run_to_file(run_path, {**params, "p_max": 2, "extend_periods": 4}, extended)
+    long_run = tmp_path / "long_run.nc"
+    simulate_scene_to_file(scene.replace({"record.periods": 10}).to_dict(), long_run)
+    cycles_run_to_file(long_run, {**params, "p_max": 2}, longer)
+    a, b = read_dataset(extended), read_dataset(longer)
+    assert a.attrs["cycles.n_strobes"] == b.attrs["cycles.n_strobes"] == 11 - 2
+    assert np.allclose(a["closest_return"].values, b["closest_return"].values, rtol=1e-4)
     assert bool(ds["success"].values[0]) and ds["residual"].values[0] <= 1e-9

@@ -56,7 +56,7 @@ def point_scene(base: dict[str, Any] | None, *, mubar: float, sigma: float, peri
 
 # search keys without a schema default (left out, they keep the params of older
 # searches); a point may still set them
-OPTIONAL_SEARCH_KEYS = ("picard_basis", "picard_iter", "polish_iter")
+OPTIONAL_SEARCH_KEYS = ("extend_periods", "picard_basis", "picard_iter", "polish_iter")
 
 
 def cycles_params(cycles: dict[str, Any], sigma: str | float, mubar: str | float) -> dict:
@@ -261,12 +261,18 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     ``polish_iter`` (iterations with the accurate map's Jacobian for a
     period-end stage that ends within 100x of ``tol``; 0: none),
     ``picard_iter``/``picard_basis`` (Newton–Picard iterations and dominant
-    directions for a period-end stage that ends below 1e-3; 0: none).
+    directions for a period-end stage that ends below 1e-3; 0: none),
+    ``extend_periods`` (period ends integrated on from the run's last state,
+    with the run's own scene, and appended to the trajectory the seeds and
+    closest returns come from: a longer trajectory comes closer to the orbits
+    it shadows; 0: the run's period ends only).
     """
     import numpy as np
 
     from .cycles import ShapeMap, closest_returns, cycles_dataset, find_cycles
     from .io import read_run, scene_attrs, scene_from_dataset, write_dataset
+    from .shape import curvature
+    from .simulate import simulate
     from .tangent import TANGENT_METHODS
 
     run = read_run(run_path)
@@ -284,7 +290,16 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     )
     coarse = params.get("coarse_rtol")
     jvp_rtol = params.get("jvp_rtol")
-    positions = np.asarray(run["position"].values)[int(params["transient"]) :]
+    positions = np.asarray(run["position"].values)
+    extend = int(params.get("extend_periods", 0))
+    if extend > 0:
+        print(f"{run_path}: {extend} more periods from the run's last state", flush=True)
+        on = scene_from_dataset(run).replace(
+            {"record.periods": extend, "record.samples_per_period": 0, "record.observables": []}
+        )
+        more = simulate(on, positions[-1], progress=True)
+        positions = np.concatenate([positions, more.strobe_positions[1:]])
+    positions = positions[int(params["transient"]) :]
     states = fmap.states(positions)
     results, unique = find_cycles(
         fmap,
@@ -312,9 +327,10 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     attrs.update({f"cycles.param.{k}": v for k, v in params.items()})
     attrs["cycles.unique_periods"] = ",".join(str(r.period) for r in unique)
     attrs["run_file"] = str(run_path)
+    attrs["cycles.n_strobes"] = len(positions)  # period ends searched, after the transient
     ds = cycles_dataset(results, attrs)
     p_max = int(params["p_max"])
-    shapes = np.asarray(run["curvature"].values)[int(params["transient"]) :]
+    shapes = np.array([curvature(x, scene.derived().rest_length) for x in positions])
     ds["closest_return"] = (("return_period",), closest_returns(shapes, p_max))
     ds["closest_return"].attrs.update(
         {

@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
 
 def save_figure(fig, *paths) -> None:
@@ -122,6 +123,8 @@ def work_precision_figure(ds: xr.Dataset):
         )
         ax.set_xlabel("wall time per period [s]")
         ax.set_ylabel("max bead error at T/2")
+        # a panel spanning less than a decade labels its minor ticks, which overlap
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
     # one legend for all panels: a method skipped in one case still appears
     handles, labels = {}, []
@@ -549,7 +552,6 @@ def drag_comparison_figure(ds: xr.Dataset):
         ax.set_xlabel(r"$\bar\mu$")
         ax.set_title(f"{drags[k]} drag, N = {ds.attrs.get('spec.n_beads', '?')}")
         ax.grid(True, which="both", alpha=0.3)
-    from matplotlib.ticker import NullFormatter
 
     handles = {}
     for ax in np.atleast_1d(axes):

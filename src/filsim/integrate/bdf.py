@@ -267,8 +267,6 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
     for i in range(n):
         diffs[1, i] = h * f_eval[i]
     n_equal = 0
-    need_jac = True
-    lu_c = -1.0  # h / alpha of the factorisation in ``lu``; < 0: none
     swapped = False
     attempts = 0
     while t < t1:
@@ -300,32 +298,26 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
         inv_c = 1.0 / c
         converged = False
         corr[:] = 0.0
+        factored = False
         for attempt_jac in range(2):
-            if attempt_jac == 1:
-                # the iteration stalled: a Jacobian at its last iterate, from
-                # which it goes on
-                if not all_finite(corr):
-                    break
-                need_jac = True
-            if need_jac:
-                for i in range(n):
-                    y_new[i] = y_pred[i] + corr[i]
-                if attempt_jac == 0 and w_kind == W_LOCAL:
-                    jacobian_band_tension_from(t_new, y_new, y, fparams, iparams, jac)
-                else:
-                    approximate_jacobian(t_new, y_new, fparams, iparams, w_kind, row_sums, jac)
-                counters[C_JAC] += 1
-                need_jac = False
-                lu_c = -1.0
-            if lu_c != c:
-                iteration_matrix(jac, inv_c, lu, n, half, swapped)
-                info = band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD)
-                counters[C_LU] += 1
-                swapped = any_interchange(pivots, n)
-                if info != 0:
-                    lu_c = -1.0
-                    break
-                lu_c = c
+            # first at the predictor with the accepted state's tension; if the
+            # iteration stalls, at its last iterate, from which it goes on
+            if attempt_jac == 1 and not all_finite(corr):
+                break
+            for i in range(n):
+                y_new[i] = y_pred[i] + corr[i]
+            if attempt_jac == 0 and w_kind == W_LOCAL:
+                jacobian_band_tension_from(t_new, y_new, y, fparams, iparams, jac)
+            else:
+                approximate_jacobian(t_new, y_new, fparams, iparams, w_kind, row_sums, jac)
+            counters[C_JAC] += 1
+            iteration_matrix(jac, inv_c, lu, n, half, swapped)
+            info = band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD)
+            counters[C_LU] += 1
+            swapped = any_interchange(pivots, n)
+            factored = info == 0
+            if not factored:
+                break
             converged = _newton(
                 t_new,
                 y_pred,
@@ -352,12 +344,11 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
         if not converged:
             # a fresh Jacobian did not help: halve the step
             counters[C_REJECTED] += 1
-            need_jac = True
             rescale_differences(diffs, order, 0.5, work, scratch)
             h *= 0.5
             n_equal = 0
             if h < min_step(t):
-                return STATUS_STEP_COLLAPSE if lu_c >= 0.0 else STATUS_SINGULAR, h, t
+                return STATUS_STEP_COLLAPSE if factored else STATUS_SINGULAR, h, t
             continue
         for i in range(n):
             y_new[i] = y_pred[i] + corr[i]
@@ -365,7 +356,6 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
         en = error_norm(delta, y, y_new, rtol, atol)
         if not np.isfinite(en):
             counters[C_REJECTED] += 1
-            need_jac = True
             rescale_differences(diffs, order, MIN_FACTOR, work, scratch)
             h *= MIN_FACTOR
             n_equal = 0
@@ -374,7 +364,6 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
             continue
         if en > 1.0:
             counters[C_REJECTED] += 1
-            need_jac = True
             factor = max(MIN_FACTOR, 0.9 * en ** (-1.0 / (order + 1)))
             rescale_differences(diffs, order, factor, work, scratch)
             h *= factor
@@ -384,7 +373,6 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
         counters[C_STEPS] += 1
         t = t_new
         y[:] = y_new
-        need_jac = True
         n_equal += 1
         for i in range(n):
             d = corr[i]

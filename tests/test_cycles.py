@@ -559,6 +559,11 @@ def test_find_cycles_on_logistic_trajectory():
     assert len(reused) == len(results) - 1
     for r in reused:
         assert np.allclose(r.floquet, results[0].floquet)
+    # periods=[6] solves only the period-6 seeds
+    only_six, _ = find_cycles(
+        logistic_map(), traj[40:], p_max=6, threshold=1e-3, tol=1e-13, periods=[6]
+    )
+    assert only_six and {r.solved_period for r in only_six} == {6}
 
 
 def test_closest_returns_of_a_period_three_sequence():

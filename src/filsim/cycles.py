@@ -1763,6 +1763,7 @@ def find_cycles(
     picard_iter: int = 0,
     picard_basis: int = 6,
     polish_iter: int = 0,
+    periods: Sequence[int] | None = None,
     **solver,
 ) -> tuple[list[CycleResult], list[CycleResult]]:
     """Search a stroboscopic trajectory for periodic orbits.
@@ -1787,7 +1788,8 @@ def find_cycles(
     still above ``tol`` but below 1e-3 then goes on by :func:`newton_picard`
     (``picard_iter`` iterations, ``picard_basis`` dominant directions) from
     the better iterate, for orbits the flow attracts in all but a few
-    directions.
+    directions. ``periods`` (None: all up to ``p_max``) solves only the
+    seeds of those periods; the divisor test still sees every shorter one.
     Returns ``(all_results, unique)``: every attempt (failures included, with
     their ``seed_index``) and the distinct converged orbits
     (:func:`deduplicate`, identifying symmetric copies when
@@ -1799,6 +1801,8 @@ def find_cycles(
     results = []
     s = _steps_per_period(fmap)
     seeds = recurrence_seeds(x, p_max, threshold, fmap.difference, max_per_period, divisor_margin)
+    if periods is not None:
+        seeds = [seed for seed in seeds if seed.period in {int(p) for p in periods}]
     say = progress or (lambda line: None)
     shifts = getattr(fmap, "symmetry_shifts", ()) if identify_symmetric else ()
 

@@ -56,7 +56,7 @@ def point_scene(base: dict[str, Any] | None, *, mubar: float, sigma: float, peri
 
 # search keys without a schema default (left out, they keep the params of older
 # searches); a point may still set them
-OPTIONAL_SEARCH_KEYS = ("extend_periods", "picard_basis", "picard_iter", "polish_iter")
+OPTIONAL_SEARCH_KEYS = ("extend_periods", "periods", "picard_basis", "picard_iter", "polish_iter")
 
 
 def cycles_params(cycles: dict[str, Any], sigma: str | float, mubar: str | float) -> dict:
@@ -265,7 +265,8 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     ``extend_periods`` (period ends integrated on from the run's last state,
     with the run's own scene, and appended to the trajectory the seeds and
     closest returns come from: a longer trajectory comes closer to the orbits
-    it shadows; 0: the run's period ends only).
+    it shadows; 0: the run's period ends only), ``periods`` (solve only the
+    seeds of these periods; absent: all up to ``p_max``).
     """
     import numpy as np
 
@@ -322,6 +323,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         picard_iter=int(params.get("picard_iter", 0)),
         picard_basis=int(params.get("picard_basis", 6)),
         polish_iter=int(params.get("polish_iter", 0)),
+        periods=params.get("periods"),
     )
     attrs = scene_attrs(scene)
     attrs.update({f"cycles.param.{k}": v for k, v in params.items()})

@@ -114,6 +114,7 @@ properties:
           picard_iter: {type: integer, minimum: 0}
           picard_basis: {type: integer, minimum: 1}
           extend_periods: {type: integer, minimum: 0}
+          periods: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
           divisor_margin: {type: number, minimum: 0, default: 0.0}
           first_iter: {type: integer, minimum: 0, default: 5}
       points:

@@ -154,6 +154,8 @@ cycles:
                           # with the accurate map's Jacobian (the linear tail of the 1e-8 one)
     # picard_iter: 20     # then, below 1e-3: Newton-Picard iterations (Newton on the dominant
     # picard_basis: 6     # 6 Floquet directions, the flow's contraction on the rest)
+    # extend_periods: 4400  # seed from the run plus 4400 more periods from its last state
+    # periods: [3]        # solve only the seeds of these periods
     steps_per_period: 4   # shooting points per period (T/4 apart): one period amplifies
                           # perturbations by up to 1e9 at large mubar, and so the integrator's
                           # error; a quarter period by roughly its 4th root

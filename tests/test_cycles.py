@@ -1002,7 +1002,9 @@ def test_cycle_search_of_a_run_made_with_ndf_maps_with_rodas4(tmp_path):
     # extend_periods integrates on from the run's last state: the same trajectory as a
     # longer run, to the run's tolerance (the step control restarts at the join)
     extended, longer = tmp_path / "extended.nc", tmp_path / "longer.nc"
-    cycles_run_to_file(run_path, {**params, "p_max": 2, "extend_periods": 4}, extended)
+    # (jvp_rtol None, the schema's default, and a list of periods are written as attrs too)
+    extra = {"p_max": 2, "extend_periods": 4, "jvp_rtol": None, "periods": [1, 2]}
+    cycles_run_to_file(run_path, {**params, **extra}, extended)
     long_run = tmp_path / "long_run.nc"
     simulate_scene_to_file(scene.replace({"record.periods": 10}).to_dict(), long_run)
     cycles_run_to_file(long_run, {**params, "p_max": 2}, longer)

@@ -82,7 +82,8 @@ def provenance() -> dict[str, str]:
     }
 
 
-def _attr_value(value: Any):
+def attr_value(value: Any):
+    """A parameter as a netCDF attribute: None as "", booleans as 0/1, lists joined by commas."""
     if value is None:
         return ""
     if isinstance(value, bool):
@@ -94,7 +95,7 @@ def _attr_value(value: Any):
 
 def scene_attrs(scene: Scene) -> dict[str, Any]:
     """Flat attributes of a scene: its parameters, derived values and YAML."""
-    attrs = {key: _attr_value(val) for key, val in scene.flat().items()}
+    attrs = {key: attr_value(val) for key, val in scene.flat().items()}
     for key, val in vars(scene.derived()).items():
         attrs[f"derived.{key}"] = val
     attrs["scene_yaml"] = yaml.safe_dump(scene.to_dict(), sort_keys=False)
@@ -173,7 +174,7 @@ def run_to_dataset(result) -> xr.Dataset:
     for key, val in result.counters.items():
         attrs[f"counter.{key}"] = val
     for key, val in result.extra_attrs.items():
-        attrs[key] = _attr_value(val)
+        attrs[key] = attr_value(val)
     ds.attrs.update(attrs)
     return ds
 

@@ -271,7 +271,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     import numpy as np
 
     from .cycles import ShapeMap, closest_returns, cycles_dataset, find_cycles
-    from .io import read_run, scene_attrs, scene_from_dataset, write_dataset
+    from .io import attr_value, read_run, scene_attrs, scene_from_dataset, write_dataset
     from .shape import curvature
     from .simulate import simulate
     from .tangent import TANGENT_METHODS
@@ -326,7 +326,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         periods=params.get("periods"),
     )
     attrs = scene_attrs(scene)
-    attrs.update({f"cycles.param.{k}": v for k, v in params.items()})
+    attrs.update({f"cycles.param.{k}": attr_value(v) for k, v in params.items()})
     attrs["cycles.unique_periods"] = ",".join(str(r.period) for r in unique)
     attrs["run_file"] = str(run_path)
     attrs["cycles.n_strobes"] = len(positions)  # period ends searched, after the transient

@@ -1802,7 +1802,8 @@ def find_cycles(
     s = _steps_per_period(fmap)
     seeds = recurrence_seeds(x, p_max, threshold, fmap.difference, max_per_period, divisor_margin)
     if periods is not None:
-        seeds = [seed for seed in seeds if seed.period in {int(p) for p in periods}]
+        wanted = {int(p) for p in periods}
+        seeds = [seed for seed in seeds if seed.period in wanted]
     say = progress or (lambda line: None)
     shifts = getattr(fmap, "symmetry_shifts", ()) if identify_symmetric else ()
 

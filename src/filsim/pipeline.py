@@ -272,8 +272,8 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
 
     from .cycles import ShapeMap, closest_returns, cycles_dataset, find_cycles
     from .io import attr_value, read_run, scene_attrs, scene_from_dataset, write_dataset
-    from .shape import curvature
     from .simulate import simulate
+    from .strobe import strobe_scene
     from .tangent import TANGENT_METHODS
 
     run = read_run(run_path)
@@ -295,10 +295,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     extend = int(params.get("extend_periods", 0))
     if extend > 0:
         print(f"{run_path}: {extend} more periods from the run's last state", flush=True)
-        on = scene_from_dataset(run).replace(
-            {"record.periods": extend, "record.samples_per_period": 0, "record.observables": []}
-        )
-        more = simulate(on, positions[-1], progress=True)
+        more = simulate(strobe_scene(scene_from_dataset(run), extend), positions[-1], progress=True)
         positions = np.concatenate([positions, more.strobe_positions[1:]])
     positions = positions[int(params["transient"]) :]
     states = fmap.states(positions)
@@ -332,8 +329,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     attrs["cycles.n_strobes"] = len(positions)  # period ends searched, after the transient
     ds = cycles_dataset(results, attrs)
     p_max = int(params["p_max"])
-    shapes = np.array([curvature(x, scene.derived().rest_length) for x in positions])
-    ds["closest_return"] = (("return_period",), closest_returns(shapes, p_max))
+    ds["closest_return"] = (("return_period",), closest_returns(fmap.curvature(states), p_max))
     ds["closest_return"].attrs.update(
         {
             "long_name": "smallest relative return of the trajectory's shape after p periods, "

@@ -38,12 +38,13 @@ __all__ = [
     "period_map",
     "phase_map",
     "remove_rigid_motion",
+    "strobe_scene",
     "theta_sequence",
 ]
 
 
 @lru_cache(maxsize=64)
-def _strobe_scene(scene: Scene, n_periods: int) -> Scene:
+def strobe_scene(scene: Scene, n_periods: int) -> Scene:
     """``scene`` set to run ``n_periods`` periods, period ends only, no observables.
 
     Cached: a scene is frozen, so this is a memo of a pure function, not state.
@@ -94,7 +95,7 @@ def period_map(scene: Scene, positions: NDArray[np.float64], n_periods: int = 1)
     positions = np.asarray(positions, dtype=np.float64)
     if n == 0:
         return positions.copy()
-    result = simulate(_strobe_scene(scene, n), positions)
+    result = simulate(strobe_scene(scene, n), positions)
     return result.strobe_positions[-1].copy()
 
 

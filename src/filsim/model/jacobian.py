@@ -108,19 +108,16 @@ def _jacobian_band_body(t, positions, tension_positions, split_tension, fparams,
     inv_lengths = np.empty(n_bonds)
     for i in range(n_bonds):
         inv_lengths[i] = 1.0 / bond_lengths[i]
-    # rest / l of each spring, from tension_positions where asked
-    rest_ratios = np.empty(n_bonds)
     for i in range(n_bonds):
+        # rest / l of the spring, l from tension_positions where asked
+        inv_l = inv_lengths[i]
         if split_tension:
             norm2 = 0.0
             for c in range(dim):
                 diff = tension_positions[dim * (i + 1) + c] - tension_positions[dim * i + c]
                 norm2 += diff * diff
-            rest_ratios[i] = rest * (1.0 / np.sqrt(norm2))
-        else:
-            rest_ratios[i] = rest * inv_lengths[i]
-    for i in range(n_bonds):
-        ratio = rest_ratios[i]
+            inv_l = 1.0 / np.sqrt(norm2)
+        ratio = rest * inv_l
         for a in range(dim):
             for b in range(dim):
                 val = ratio * unit_bonds[i, a] * unit_bonds[i, b]

@@ -1,4 +1,4 @@
-"""Command line: ``filsim simulate | plot | methods``.
+"""Command line: ``filsim simulate | plot | bench | tracers | continue | methods``.
 
 Run ``filsim simulate --help`` for the options. Every command validates its
 input before computing and exits with status 2 and a message naming the bad
@@ -267,6 +267,186 @@ def _cmd_tracers(args) -> int:
     return 0
 
 
+CONTINUE_HELP = """\
+Follow a periodic orbit of the period map in mubar, to where it ends.
+
+The orbit is first solved at --from (default: the run's mubar) from one of
+two starts: a near recurrence of the run's period ends after --period
+periods (the --seed-rank-th closest, after --transient period ends; with
+--extend M the run is first integrated M more periods from its last state,
+with its own scene, which comes closer to the orbits it shadows), or a
+converged orbit of a cycle file (--cycles FILE --cycle K). Each next mubar
+is solved by Newton-Krylov from a secant prediction of the last two orbits;
+a failed step is halved until it is shorter than --min-step. The output
+holds every converged mubar with its residual, Floquet multipliers and orbit
+point, every failed attempt, and where the orbit ends: between the last
+mubar that converged and the first that did not. At a fold (saddle-node) a
+real multiplier goes to 1 there, and beyond it only a ghost is left, where
+trajectories linger and seeds look good but never converge.
+
+examples:
+  filsim continue results/runs/sigma1/mubar1.67e+06.nc --period 1 --extend 4400 \\
+      --from 1.62e6 --to 1.67e6 --step 0.005 --min-step 2e-4 -o p1.nc --figure p1.png
+  filsim continue results/runs/sigma1/mubar1.67e+06.nc \\
+      --cycles results/cycles/sigma1/mubar1.67e+06.nc --cycle 0 --to 1.5e6 -o c.nc
+"""
+
+
+def _add_continue(sub) -> None:
+    p = sub.add_parser(
+        "continue",
+        help="follow a periodic orbit in mubar to where it ends (fold, ghost)",
+        description=CONTINUE_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "run", metavar="RUN.nc", help="a run (its scene, and seeds from its period ends)"
+    )
+    p.add_argument("--period", type=int, help="period p to solve for (default: the cycle's)")
+    p.add_argument("--from", dest="mubar_from", type=float, help="first mubar (default: the run's)")
+    p.add_argument("--to", dest="mubar_to", type=float, required=True, help="last mubar")
+    p.add_argument("--step", type=float, default=0.01, help="largest step, fraction of --from")
+    p.add_argument("--min-step", type=float, default=1e-3, help="smallest step, fraction of --from")
+    p.add_argument("--seed-rank", type=int, default=0, help="which recurrence seed (0: closest)")
+    p.add_argument("--transient", type=int, default=200, help="period ends dropped before seeds")
+    p.add_argument("--extend", type=int, default=0, metavar="M", help="periods added to the run")
+    p.add_argument(
+        "--divisor-margin",
+        type=float,
+        default=3.0,
+        help="skip seeds within this factor as close to recurring after a divisor of p",
+    )
+    p.add_argument("--cycles", metavar="FILE", help="start from an orbit of this cycle file")
+    p.add_argument("--cycle", type=int, metavar="K", help="index of that orbit (with --cycles)")
+    p.add_argument("--rtol", type=float, default=1e-10, help="map tolerance (rtol = atol)")
+    p.add_argument(
+        "--jvp-rtol",
+        type=float,
+        default=1e-8,
+        help="tolerance of the Newton steps' Jacobian-vector products (0: --rtol)",
+    )
+    p.add_argument("--tol", type=float, default=1e-9, help="relative residual of an orbit")
+    p.add_argument("--max-iter", type=int, default=20, help="Newton iterations per mubar")
+    p.add_argument("--floquet", type=int, default=4, help="multipliers per orbit (0: none)")
+    p.add_argument("--steps-per-period", type=int, default=1, help="shooting points per period")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.nc", help="NetCDF to write")
+    p.add_argument("--figure", metavar="FIG.png", help="also draw multipliers against mubar")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+
+
+def _continue_start(args, run, fmap):
+    """Initial guess (one point of ``fmap``), its period and a description."""
+    import numpy as np
+
+    from .cycles import recurrence_seeds
+    from .io import read_dataset, scene_from_dataset
+    from .simulate import simulate
+    from .strobe import strobe_scene
+
+    if args.cycles:
+        if args.cycle is None:
+            raise ValueError("--cycles needs --cycle K (which orbit of the file)")
+        cyc = read_dataset(args.cycles)
+        n = cyc.sizes.get("cycle", 0)
+        if not 0 <= args.cycle < n:
+            raise ValueError(f"--cycle {args.cycle}: {args.cycles} holds cycles 0..{n - 1}")
+        if not bool(cyc["success"].values[args.cycle]):
+            raise ValueError(f"--cycle {args.cycle} of {args.cycles} did not converge")
+        guess = np.asarray(cyc["last_iterate"].values[args.cycle], dtype=np.float64)
+        if guess.size != fmap.size:
+            raise ValueError(f"{args.cycles} has {guess.size} unknowns, the run's map {fmap.size}")
+        period = int(cyc["period"].values[args.cycle])
+        if args.period is not None and args.period % period:
+            raise ValueError(f"--period {args.period} is not a multiple of the cycle's {period}")
+        return guess, args.period or period, f"cycle {args.cycle} of {args.cycles}"
+    if args.period is None or args.period < 1:
+        raise ValueError("--period p (>= 1) is needed to seed from the run")
+    positions = np.asarray(run["position"].values)
+    if args.extend > 0:
+        scene = scene_from_dataset(run)
+        more = simulate(strobe_scene(scene, args.extend), positions[-1], progress=not args.quiet)
+        positions = np.concatenate([positions, more.strobe_positions[1:]])
+    if args.transient >= positions.shape[0] - args.period:
+        raise ValueError(
+            f"--transient {args.transient} leaves no period ends of {positions.shape[0]}"
+        )
+    states = fmap.states(positions[args.transient :])
+    seeds = recurrence_seeds(
+        states, args.period, np.inf, fmap.difference, None, args.divisor_margin
+    )
+    seeds = [s for s in seeds if s.period == args.period]  # sorted by distance
+    if len(seeds) <= args.seed_rank:
+        raise ValueError(f"--seed-rank {args.seed_rank}: the run has {len(seeds)} seeds")
+    seed = seeds[args.seed_rank]
+    where = f"period end {seed.index + args.transient} (recurrence distance {seed.distance:.3g})"
+    return states[seed.index], args.period, where
+
+
+def _cmd_continue(args) -> int:
+    from .continuation import continuation_dataset, filament_continuation
+    from .cycles import ShapeMap
+    from .io import read_run, scene_attrs, scene_from_dataset, write_dataset
+    from .plots import continuation_figure, save_figure
+
+    for name in ("step", "min_step", "rtol", "tol"):
+        if not getattr(args, name) > 0:
+            raise ValueError(f"--{name.replace('_', '-')} must be positive")
+    if args.min_step > args.step:
+        raise ValueError("--min-step must not exceed --step")
+    run = read_run(args.run)
+    scene = scene_from_dataset(run)
+    mubar_from = args.mubar_from if args.mubar_from is not None else scene.filament.mubar
+    if mubar_from is None or not mubar_from > 0 or not args.mubar_to > 0:
+        raise ValueError("--from and --to must be positive (and the run must state its mubar)")
+    say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    fmap = ShapeMap(scene, jvp_method="tangent", steps_per_period=1)
+    guess, period, where = _continue_start(args, run, fmap)
+    if say:
+        say(f"period {period} from {where}; mubar {mubar_from:.6g} -> {args.mubar_to:.6g}")
+    cont = filament_continuation(
+        scene,
+        guess,
+        period,
+        mubar_from,
+        args.mubar_to,
+        step=args.step,
+        min_step=args.min_step,
+        rtol=args.rtol,
+        jvp_rtol=args.jvp_rtol or None,
+        steps_per_period=args.steps_per_period,
+        n_shoot=period * args.steps_per_period,
+        tol=args.tol,
+        max_iter=args.max_iter,
+        floquet=args.floquet,
+        progress=say,
+    )
+    attrs = scene_attrs(scene)
+    attrs.update(
+        {
+            "run_file": str(args.run),
+            "continuation.period": period,
+            "continuation.start": where,
+            "continuation.step": args.step,
+            "continuation.min_step": args.min_step,
+            "continuation.rtol": args.rtol,
+            "continuation.jvp_rtol": args.jvp_rtol,
+            "continuation.tol": args.tol,
+            "continuation.max_iter": args.max_iter,
+            "continuation.steps_per_period": args.steps_per_period,
+            "continuation.extend": args.extend,
+            "continuation.transient": args.transient,
+            "continuation.divisor_margin": args.divisor_margin,
+        }
+    )
+    ds = continuation_dataset(cont, "mubar", attrs)
+    write_dataset(ds, args.output)
+    if args.figure:
+        save_figure(continuation_figure(ds), args.figure)
+    if say:
+        say(f"filsim: {cont.message}; wrote {args.output}")
+    return 0 if cont.values else 1
+
+
 def _cmd_methods(args) -> int:
     from .integrate import METHODS
 
@@ -286,6 +466,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_plot(sub)
     _add_bench(sub)
     _add_tracers(sub)
+    _add_continue(sub)
     sub.add_parser("methods", help="list the integrators")
     return parser
 
@@ -295,6 +476,7 @@ COMMANDS = {
     "plot": _cmd_plot,
     "bench": _cmd_bench,
     "tracers": _cmd_tracers,
+    "continue": _cmd_continue,
     "methods": _cmd_methods,
 }
 

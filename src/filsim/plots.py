@@ -568,3 +568,50 @@ def drag_comparison_figure(ds: xr.Dataset):
     )
     fig.tight_layout()
     return fig
+
+
+def continuation_figure(ds: xr.Dataset):
+    """A continuation in a parameter: Floquet multipliers and residuals, and where it ends."""
+    name = ds.attrs.get("continuation.parameter", "parameter")
+    values = ds[name].values
+    mult = ds["floquet_real"].values + 1j * ds["floquet_imag"].values
+    fig, (ax_m, ax_r) = plt.subplots(1, 2, figsize=(10, 4.2))
+    label = r"$\bar\mu$" if name == "mubar" else name
+    real = np.abs(mult.imag) <= 1e-9 * np.maximum(np.abs(mult), 1.0)
+    for k in range(mult.shape[1]):
+        col = mult[:, k]
+        ok = np.isfinite(col)
+        ax_m.plot(values[ok & real[:, k]], col[ok & real[:, k]].real, "o", ms=4, color="C0")
+        ax_m.plot(
+            values[ok & ~real[:, k]],
+            np.abs(col[ok & ~real[:, k]]),
+            "s",
+            ms=4,
+            mfc="none",
+            color="C1",
+        )
+    ax_m.plot([], [], "o", color="C0", label=r"real $\lambda$")
+    ax_m.plot([], [], "s", mfc="none", color="C1", label=r"$|\lambda|$, complex pair")
+    ax_m.axhline(1.0, color="k", lw=0.8)
+    ax_r.semilogy(values, ds["residual"].values, "o-", ms=4, label="converged")
+    failed = ds[f"failed_{name}"].values
+    if failed.size:
+        ax_r.semilogy(failed, ds["failed_residual"].values, "x", color="C3", label="failed")
+    low, high = ds.attrs.get("continuation.end_low", ""), ds.attrs.get("continuation.end_high", "")
+    if low != "" and high != "":
+        for ax in (ax_m, ax_r):
+            ax.axvspan(float(low), float(high), color="C3", alpha=0.2, lw=0)
+        ax_m.plot([], [], "s", color="C3", alpha=0.3, label="orbit ends")
+    ax_m.set_xlabel(label)
+    ax_m.set_ylabel("Floquet multiplier")
+    ax_m.set_title(f"period-{ds.attrs.get('continuation.period', '?')} orbit")
+    ax_m.legend(fontsize=8)
+    ax_r.set_xlabel(label)
+    ax_r.set_ylabel(r"relative residual $|F|/|X|$")
+    ax_r.set_title(str(ds.attrs.get("continuation.message", ""))[:70], fontsize=8)
+    ax_r.legend(fontsize=8)
+    sigma = ds.attrs.get("flow.sigma")
+    if sigma is not None:
+        fig.suptitle(rf"$\sigma$ = {float(sigma):g}", fontsize=10)
+    fig.tight_layout()
+    return fig

@@ -571,47 +571,59 @@ def drag_comparison_figure(ds: xr.Dataset):
 
 
 def continuation_figure(ds: xr.Dataset):
-    """A continuation in a parameter: Floquet multipliers and residuals, and where it ends."""
+    """A continuation in a parameter: Floquet multipliers, the one closest to 1, residuals,
+    and where the orbit ends (shaded)."""
     name = ds.attrs.get("continuation.parameter", "parameter")
     values = ds[name].values
     mult = ds["floquet_real"].values + 1j * ds["floquet_imag"].values
-    fig, (ax_m, ax_r) = plt.subplots(1, 2, figsize=(10, 4.2))
+    fig, (ax_m, ax_one, ax_r) = plt.subplots(1, 3, figsize=(14, 4.2))
     label = r"$\bar\mu$" if name == "mubar" else name
     real = np.abs(mult.imag) <= 1e-9 * np.maximum(np.abs(mult), 1.0)
     for k in range(mult.shape[1]):
         col = mult[:, k]
         ok = np.isfinite(col)
-        ax_m.plot(values[ok & real[:, k]], col[ok & real[:, k]].real, "o", ms=4, color="C0")
-        ax_m.plot(
-            values[ok & ~real[:, k]],
-            np.abs(col[ok & ~real[:, k]]),
-            "s",
-            ms=4,
-            mfc="none",
-            color="C1",
-        )
+        on = ok & real[:, k]
+        off = ok & ~real[:, k]
+        ax_m.plot(values[on], col[on].real, "o", ms=4, color="C0")
+        ax_m.plot(values[off], np.abs(col[off]), "s", ms=4, mfc="none", color="C1")
     ax_m.plot([], [], "o", color="C0", label=r"real $\lambda$")
     ax_m.plot([], [], "s", mfc="none", color="C1", label=r"$|\lambda|$, complex pair")
     ax_m.axhline(1.0, color="k", lw=0.8)
+    # a fold shows as a real multiplier going to 1 (a Neimark-Sacker as a pair with |lambda| -> 1)
+    if mult.size:
+        dist_real = np.where(real & np.isfinite(mult), np.abs(mult - 1.0), np.inf).min(axis=1)
+        dist_pair = np.where(~real & np.isfinite(mult), np.abs(np.abs(mult) - 1.0), np.inf).min(
+            axis=1
+        )
+        for dist, style, text in (
+            (dist_real, "o-", r"real: $\min|\lambda - 1|$"),
+            (dist_pair, "s--", r"pairs: $\min||\lambda| - 1|$"),
+        ):
+            ok = np.isfinite(dist) & (dist > 0)
+            if ok.any():
+                ax_one.semilogy(values[ok], dist[ok], style, ms=4, mfc="none", label=text)
+        ax_one.legend(fontsize=8)
     ax_r.semilogy(values, ds["residual"].values, "o-", ms=4, label="converged")
     failed = ds[f"failed_{name}"].values
     if failed.size:
         ax_r.semilogy(failed, ds["failed_residual"].values, "x", color="C3", label="failed")
     low, high = ds.attrs.get("continuation.end_low", ""), ds.attrs.get("continuation.end_high", "")
+    title = f"period-{ds.attrs.get('continuation.period', '?')} orbit"
     if low != "" and high != "":
-        for ax in (ax_m, ax_r):
+        for ax in (ax_m, ax_one, ax_r):
             ax.axvspan(float(low), float(high), color="C3", alpha=0.2, lw=0)
         ax_m.plot([], [], "s", color="C3", alpha=0.3, label="orbit ends")
-    ax_m.set_xlabel(label)
+        title += f", ends between {float(low):.5g} and {float(high):.5g}"
+    for ax in (ax_m, ax_one, ax_r):
+        ax.set_xlabel(label)
     ax_m.set_ylabel("Floquet multiplier")
-    ax_m.set_title(f"period-{ds.attrs.get('continuation.period', '?')} orbit")
     ax_m.legend(fontsize=8)
-    ax_r.set_xlabel(label)
+    ax_one.set_ylabel("distance of the multipliers from the unit circle")
     ax_r.set_ylabel(r"relative residual $|F|/|X|$")
-    ax_r.set_title(str(ds.attrs.get("continuation.message", ""))[:70], fontsize=8)
     ax_r.legend(fontsize=8)
     sigma = ds.attrs.get("flow.sigma")
     if sigma is not None:
-        fig.suptitle(rf"$\sigma$ = {float(sigma):g}", fontsize=10)
+        title += rf", $\sigma$ = {float(sigma):g}"
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig

@@ -184,6 +184,17 @@ cycles:
     mubar: 3.35e+5        # from two runs) landed on a buckled period-1 orbit (multiplier 1.016),
                           # while here a stable period-3 orbit converges to 1.6e-10 (multipliers
                           # 0.955, 0.861, ...), the one fig. 3C shows in Theta
+  continuation:           # results/figures/continuation.png: the period-1 orbit whose ghost the
+    sigma: 1.0            # fig.-3 run lingers at, seeded from that run extended to 5000 periods,
+    mubar: 1.67e+6        # solved at mubar 1.6199e6 and followed up to its fold at 1.6442-1.6445e6
+    period: 1             # (a real multiplier -> 1; README, "Periodic orbits"; 25 min on one core)
+    extend: 4400
+    from: 1.6199e+6
+    to: 1.67e+6
+    step: 0.0025          # fraction of `from`; a failed step is halved down to min_step
+    min_step: 1.25e-4
+    max_iter: 30
+    floquet: 6
 
 # Local vs non-local (Rotne-Prager) drag at a few points (the paper's comparison).
 drag_comparison:

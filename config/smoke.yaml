@@ -85,6 +85,17 @@ cycles:
   orbit_point:
     sigma: 1.0
     mubar: 3.35e+4
+  continuation:           # the straight fixed point, followed a little in mubar
+    sigma: 1.0
+    mubar: 3.35e+4
+    period: 1
+    transient: 4
+    from: 3.35e+4
+    to: 3.7e+4
+    step: 0.05
+    min_step: 0.01
+    floquet: 2
+    jvp_rtol: 0
 
 drag_comparison:
   n_beads: 12

@@ -188,6 +188,11 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "fig5c_msd",
     ):
         assert (project / "results" / "figures" / f"{name}.png").is_file()
+    assert (project / "results" / "figures" / "continuation.pdf").is_file()
+    with xr.open_dataset(project / "results" / "continuation" / "continuation.nc") as ds:
+        # the smoke's straight fixed point is followed to the end of its range
+        assert ds.attrs["continuation.end_low"] == "" and ds.sizes["value"] >= 2
+        assert float(ds["mubar"].values[-1]) == smoke_config()["cycles"]["continuation"]["to"]
     drag_rows = (project / "results" / "tables" / "drag_comparison.csv").read_text().splitlines()
     assert drag_rows[0].startswith("mubar,sigma,phase_local,")
     assert len(drag_rows) == 1 + len(smoke_config()["drag_comparison"]["points"])

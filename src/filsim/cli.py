@@ -334,116 +334,31 @@ def _add_continue(sub) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
 
 
-def _continue_start(args, run, fmap):
-    """Initial guess (one point of ``fmap``), its period and a description."""
-    import numpy as np
-
-    from .cycles import recurrence_seeds
-    from .io import read_dataset, scene_from_dataset
-    from .simulate import simulate
-    from .strobe import strobe_scene
-
-    if args.cycles:
-        if args.cycle is None:
-            raise ValueError("--cycles needs --cycle K (which orbit of the file)")
-        cyc = read_dataset(args.cycles)
-        n = cyc.sizes.get("cycle", 0)
-        if not 0 <= args.cycle < n:
-            raise ValueError(f"--cycle {args.cycle}: {args.cycles} holds cycles 0..{n - 1}")
-        if not bool(cyc["success"].values[args.cycle]):
-            raise ValueError(f"--cycle {args.cycle} of {args.cycles} did not converge")
-        guess = np.asarray(cyc["last_iterate"].values[args.cycle], dtype=np.float64)
-        if guess.size != fmap.size:
-            raise ValueError(f"{args.cycles} has {guess.size} unknowns, the run's map {fmap.size}")
-        period = int(cyc["period"].values[args.cycle])
-        if args.period is not None and args.period % period:
-            raise ValueError(f"--period {args.period} is not a multiple of the cycle's {period}")
-        return guess, args.period or period, f"cycle {args.cycle} of {args.cycles}"
-    if args.period is None or args.period < 1:
-        raise ValueError("--period p (>= 1) is needed to seed from the run")
-    positions = np.asarray(run["position"].values)
-    if args.extend > 0:
-        scene = scene_from_dataset(run)
-        more = simulate(strobe_scene(scene, args.extend), positions[-1], progress=not args.quiet)
-        positions = np.concatenate([positions, more.strobe_positions[1:]])
-    if args.transient >= positions.shape[0] - args.period:
-        raise ValueError(
-            f"--transient {args.transient} leaves no period ends of {positions.shape[0]}"
-        )
-    states = fmap.states(positions[args.transient :])
-    seeds = recurrence_seeds(
-        states, args.period, np.inf, fmap.difference, None, args.divisor_margin
-    )
-    seeds = [s for s in seeds if s.period == args.period]  # sorted by distance
-    if len(seeds) <= args.seed_rank:
-        raise ValueError(f"--seed-rank {args.seed_rank}: the run has {len(seeds)} seeds")
-    seed = seeds[args.seed_rank]
-    where = f"period end {seed.index + args.transient} (recurrence distance {seed.distance:.3g})"
-    return states[seed.index], args.period, where
-
-
 def _cmd_continue(args) -> int:
-    from .continuation import continuation_dataset, filament_continuation
-    from .cycles import ShapeMap
-    from .io import read_run, scene_attrs, scene_from_dataset, write_dataset
-    from .plots import continuation_figure, save_figure
+    from .pipeline import continuation_to_file
 
-    for name in ("step", "min_step", "rtol", "tol"):
-        if not getattr(args, name) > 0:
-            raise ValueError(f"--{name.replace('_', '-')} must be positive")
-    if args.min_step > args.step:
-        raise ValueError("--min-step must not exceed --step")
-    run = read_run(args.run)
-    scene = scene_from_dataset(run)
-    mubar_from = args.mubar_from if args.mubar_from is not None else scene.filament.mubar
-    if mubar_from is None or not mubar_from > 0 or not args.mubar_to > 0:
-        raise ValueError("--from and --to must be positive (and the run must state its mubar)")
-    say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
-    fmap = ShapeMap(scene, jvp_method="tangent", steps_per_period=1)
-    guess, period, where = _continue_start(args, run, fmap)
-    if say:
-        say(f"period {period} from {where}; mubar {mubar_from:.6g} -> {args.mubar_to:.6g}")
-    cont = filament_continuation(
-        scene,
-        guess,
-        period,
-        mubar_from,
-        args.mubar_to,
-        step=args.step,
-        min_step=args.min_step,
-        rtol=args.rtol,
-        jvp_rtol=args.jvp_rtol or None,
-        steps_per_period=args.steps_per_period,
-        n_shoot=period * args.steps_per_period,
-        tol=args.tol,
-        max_iter=args.max_iter,
-        floquet=args.floquet,
-        progress=say,
+    params = {
+        "period": args.period,
+        "from": args.mubar_from,
+        "to": args.mubar_to,
+        "step": args.step,
+        "min_step": args.min_step,
+        "seed_rank": args.seed_rank,
+        "transient": args.transient,
+        "extend": args.extend,
+        "divisor_margin": args.divisor_margin,
+        "cycles": args.cycles,
+        "cycle": args.cycle,
+        "rtol": args.rtol,
+        "jvp_rtol": args.jvp_rtol,
+        "tol": args.tol,
+        "max_iter": args.max_iter,
+        "floquet": args.floquet,
+        "steps_per_period": args.steps_per_period,
+    }
+    cont = continuation_to_file(
+        args.run, params, args.output, figure=args.figure, progress=not args.quiet
     )
-    attrs = scene_attrs(scene)
-    attrs.update(
-        {
-            "run_file": str(args.run),
-            "continuation.period": period,
-            "continuation.start": where,
-            "continuation.step": args.step,
-            "continuation.min_step": args.min_step,
-            "continuation.rtol": args.rtol,
-            "continuation.jvp_rtol": args.jvp_rtol,
-            "continuation.tol": args.tol,
-            "continuation.max_iter": args.max_iter,
-            "continuation.steps_per_period": args.steps_per_period,
-            "continuation.extend": args.extend,
-            "continuation.transient": args.transient,
-            "continuation.divisor_margin": args.divisor_margin,
-        }
-    )
-    ds = continuation_dataset(cont, "mubar", attrs)
-    write_dataset(ds, args.output)
-    if args.figure:
-        save_figure(continuation_figure(ds), args.figure)
-    if say:
-        say(f"filsim: {cont.message}; wrote {args.output}")
     return 0 if cont.values else 1
 
 

@@ -410,3 +410,164 @@ def drag_comparison_to_file(
     ds.attrs.update(provenance())
     ds.attrs.update({f"spec.{k}": str(v) for k, v in spec.items()})
     write_dataset(ds, output)
+
+
+def continuation_to_file(
+    run_path: str | Path,
+    params: dict[str, Any],
+    output: str | Path,
+    *,
+    figure: str | Path | list | None = None,
+    progress: bool = True,
+):
+    """Follow a periodic orbit of one run's period map in mubar and write it (``filsim continue``).
+
+    ``params``: ``period`` (None: the cycle's), ``to`` (last mubar), and
+    optionally ``from`` (first mubar; default the run's), ``step`` and
+    ``min_step`` (fractions of ``from``; 0.01, 1e-3), the start: ``cycles``
+    and ``cycle`` (an orbit of a cycle file) or a recurrence of the run's
+    period ends, ``seed_rank`` (0: closest), ``transient`` (200),
+    ``extend`` (periods added from the run's last state; 0),
+    ``divisor_margin`` (3.0), and the solver: ``rtol`` (1e-10), ``jvp_rtol``
+    (1e-8; 0 or None: ``rtol``), ``tol`` (1e-9), ``max_iter`` (20),
+    ``floquet`` (4), ``steps_per_period`` (1). Writes the dataset of
+    :func:`filsim.continuation.continuation_dataset` and, with ``figure``,
+    :func:`filsim.plots.continuation_figure` (one path or several). Returns the
+    :class:`~filsim.continuation.Continuation`; raises ValueError for bad
+    settings before any computation.
+    """
+    import numpy as np
+
+    from .continuation import continuation_dataset, filament_continuation
+    from .cycles import ShapeMap, recurrence_seeds
+    from .io import (
+        attr_value,
+        read_dataset,
+        read_run,
+        scene_attrs,
+        scene_from_dataset,
+        write_dataset,
+    )
+    from .simulate import simulate
+    from .strobe import strobe_scene
+
+    p = {
+        "from": None,
+        "step": 0.01,
+        "min_step": 1e-3,
+        "seed_rank": 0,
+        "transient": 200,
+        "extend": 0,
+        "divisor_margin": 3.0,
+        "cycles": None,
+        "cycle": None,
+        "rtol": 1e-10,
+        "jvp_rtol": 1e-8,
+        "tol": 1e-9,
+        "max_iter": 20,
+        "floquet": 4,
+        "steps_per_period": 1,
+        "period": None,
+    }
+    unknown = set(params) - set(p) - {"to"}
+    if unknown:
+        raise ValueError(f"unknown continuation settings: {sorted(unknown)}")
+    p.update(params)
+    if "to" not in params or params["to"] is None:
+        raise ValueError("the last mubar (`to`) is needed")
+    for name in ("step", "min_step", "rtol", "tol"):
+        if not float(p[name]) > 0:
+            raise ValueError(f"--{name.replace('_', '-')} must be positive")
+    if float(p["min_step"]) > float(p["step"]):
+        raise ValueError("--min-step must not exceed --step")
+    run = read_run(run_path)
+    scene = scene_from_dataset(run)
+    mubar_from = float(p["from"]) if p["from"] is not None else scene.filament.mubar
+    if mubar_from is None or not mubar_from > 0 or not float(p["to"]) > 0:
+        raise ValueError("--from and --to must be positive (and the run must state its mubar)")
+    fmap = ShapeMap(scene, jvp_method="tangent", steps_per_period=1)
+    period = p["period"]
+    if p["cycles"]:
+        k = p["cycle"]
+        if k is None:
+            raise ValueError("--cycles needs --cycle K (which orbit of the file)")
+        cyc = read_dataset(p["cycles"])
+        n = cyc.sizes.get("cycle", 0)
+        if not 0 <= k < n:
+            raise ValueError(f"--cycle {k}: {p['cycles']} holds cycles 0..{n - 1}")
+        if not bool(cyc["success"].values[k]):
+            raise ValueError(f"--cycle {k} of {p['cycles']} did not converge")
+        guess = np.asarray(cyc["last_iterate"].values[k], dtype=np.float64)
+        if guess.size != fmap.size:
+            raise ValueError(f"{p['cycles']} has {guess.size} unknowns, the run's map {fmap.size}")
+        own = int(cyc["period"].values[k])
+        if period is not None and int(period) % own:
+            raise ValueError(f"--period {period} is not a multiple of the cycle's {own}")
+        period = int(period or own)
+        where = f"cycle {k} of {p['cycles']}"
+    else:
+        if period is None or int(period) < 1:
+            raise ValueError("--period p (>= 1) is needed to seed from the run")
+        period = int(period)
+        positions = np.asarray(run["position"].values)
+        transient = int(p["transient"])
+        extend = int(p["extend"])
+        if transient >= positions.shape[0] + max(extend, 0) - period:
+            raise ValueError(
+                f"--transient {transient} leaves no period ends of {positions.shape[0]}"
+            )
+        if extend > 0:
+            more = simulate(strobe_scene(scene, extend), positions[-1], progress=progress)
+            positions = np.concatenate([positions, more.strobe_positions[1:]])
+        states = fmap.states(positions[transient:])
+        margin = float(p["divisor_margin"])
+        seeds = recurrence_seeds(states, period, np.inf, fmap.difference, None, margin)
+        seeds = [s for s in seeds if s.period == period]  # sorted by distance
+        rank = int(p["seed_rank"])
+        if len(seeds) <= rank:
+            raise ValueError(f"--seed-rank {rank}: the run has {len(seeds)} seeds")
+        seed = seeds[rank]
+        guess = states[seed.index]
+        where = f"period end {seed.index + transient} (recurrence distance {seed.distance:.3g})"
+    say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else None
+    if say:
+        say(f"period {period} from {where}; mubar {mubar_from:.6g} -> {float(p['to']):.6g}")
+    spp = int(p["steps_per_period"])
+    cont = filament_continuation(
+        scene,
+        guess,
+        period,
+        mubar_from,
+        float(p["to"]),
+        step=float(p["step"]),
+        min_step=float(p["min_step"]),
+        rtol=float(p["rtol"]),
+        jvp_rtol=float(p["jvp_rtol"]) if p["jvp_rtol"] else None,
+        steps_per_period=spp,
+        n_shoot=period * spp,
+        tol=float(p["tol"]),
+        max_iter=int(p["max_iter"]),
+        floquet=int(p["floquet"]),
+        progress=say,
+    )
+    attrs = scene_attrs(scene)
+    attrs.update({f"continuation.{k}": attr_value(v) for k, v in p.items() if k not in ("from",)})
+    attrs.update(
+        {
+            "run_file": str(run_path),
+            "continuation.period": period,
+            "continuation.start": where,
+            "continuation.from": mubar_from,
+            "continuation.to": float(p["to"]),
+        }
+    )
+    ds = continuation_dataset(cont, "mubar", attrs)
+    write_dataset(ds, output)
+    if figure:
+        from .plots import continuation_figure, save_figure
+
+        paths = [figure] if isinstance(figure, str | Path) else list(figure)
+        save_figure(continuation_figure(ds), *paths)
+    if say:
+        say(f"filsim: {cont.message}; wrote {output}")
+    return cont

@@ -88,4 +88,9 @@ def get_final_output():
         ext=["png", "pdf"],
     )
     comparison = ["results/tables/table2_vs_paper.csv"]
-    return shapes + bench + figures + tables + comparison + tracers
+    continuation = (
+        ["results/figures/continuation.png", "results/figures/continuation.pdf"]
+        if config["cycles"].get("continuation")
+        else []
+    )
+    return shapes + bench + figures + tables + comparison + tracers + continuation

@@ -91,3 +91,44 @@ rule orbit_figure:
         figure="orbit",
     script:
         "../scripts/figure.py"
+
+
+# `filsim continue` in the workflow (beyond the paper): one orbit followed in mubar
+# to where it ends, seeded from a run's recurrences (`cycles.continuation`).
+if config["cycles"].get("continuation"):
+    CONTINUATION_POINT = (
+        grid_label(config["cycles"]["continuation"]["sigma"]),
+        grid_label(config["cycles"]["continuation"]["mubar"]),
+    )
+
+    rule continuation:
+        input:
+            f"results/runs/sigma{CONTINUATION_POINT[0]}/mubar{CONTINUATION_POINT[1]}.nc",
+        output:
+            nc="results/continuation/continuation.nc",
+            png=report(
+                "results/figures/continuation.png",
+                caption="../report/continuation.rst",
+                category="periodic orbits",
+            ),
+            pdf="results/figures/continuation.pdf",
+        log:
+            "results/logs/continuation.log",
+        benchmark:
+            "results/benchmarks/continuation.tsv"
+        conda:
+            "../envs/filsim.yaml"
+        threads: 1
+        resources:
+            mem_mb=2000,
+            runtime=120,
+        params:
+            continuation=canonical(
+                {
+                    k: v
+                    for k, v in config["cycles"]["continuation"].items()
+                    if k not in ("sigma", "mubar")
+                }
+            ),
+        script:
+            "../scripts/continuation.py"

@@ -136,6 +136,29 @@ properties:
         properties:
           sigma: {type: number, exclusiveMinimum: 0, default: 1.0}
           mubar: {type: number, exclusiveMinimum: 0, default: 1.67e+6}
+      continuation:
+        description: one orbit followed in mubar to where it ends (filsim.pipeline.continuation_to_file)
+        type: object
+        additionalProperties: false
+        required: [sigma, mubar, period, from, to]
+        properties:
+          sigma: {type: number, exclusiveMinimum: 0}
+          mubar: {type: number, exclusiveMinimum: 0}
+          period: {type: integer, minimum: 1}
+          from: {type: number, exclusiveMinimum: 0}
+          to: {type: number, exclusiveMinimum: 0}
+          step: {type: number, exclusiveMinimum: 0}
+          min_step: {type: number, exclusiveMinimum: 0}
+          seed_rank: {type: integer, minimum: 0}
+          transient: {type: integer, minimum: 0}
+          extend: {type: integer, minimum: 0}
+          divisor_margin: {type: number, minimum: 0}
+          rtol: {type: number, exclusiveMinimum: 0}
+          jvp_rtol: {type: [number, "null"], minimum: 0}
+          tol: {type: number, exclusiveMinimum: 0}
+          max_iter: {type: integer, minimum: 1}
+          floquet: {type: integer, minimum: 0}
+          steps_per_period: {type: integer, minimum: 1}
   drag_comparison:
     description: local vs Rotne-Prager drag at a few points (filsim.pipeline.drag_comparison_to_file)
     type: object

@@ -293,6 +293,11 @@ examples:
 
 
 def _add_continue(sub) -> None:
+    from .pipeline import CONTINUATION_DEFAULTS
+
+    def _default(key):
+        return f" (default {CONTINUATION_DEFAULTS[key]})"
+
     p = sub.add_parser(
         "continue",
         help="follow a periodic orbit in mubar to where it ends (fold, ghost)",
@@ -305,57 +310,94 @@ def _add_continue(sub) -> None:
     p.add_argument("--period", type=int, help="period p to solve for (default: the cycle's)")
     p.add_argument("--from", dest="mubar_from", type=float, help="first mubar (default: the run's)")
     p.add_argument("--to", dest="mubar_to", type=float, required=True, help="last mubar")
-    p.add_argument("--step", type=float, default=0.01, help="largest step, fraction of --from")
-    p.add_argument("--min-step", type=float, default=1e-3, help="smallest step, fraction of --from")
-    p.add_argument("--seed-rank", type=int, default=0, help="which recurrence seed (0: closest)")
-    p.add_argument("--transient", type=int, default=200, help="period ends dropped before seeds")
-    p.add_argument("--extend", type=int, default=0, metavar="M", help="periods added to the run")
+    p.add_argument(
+        "--step",
+        type=float,
+        default=argparse.SUPPRESS,
+        help="largest step, fraction of --from" + _default("step"),
+    )
+    p.add_argument(
+        "--min-step",
+        type=float,
+        default=argparse.SUPPRESS,
+        help="smallest step, fraction of --from" + _default("min_step"),
+    )
+    p.add_argument(
+        "--seed-rank",
+        type=int,
+        default=argparse.SUPPRESS,
+        help="which recurrence seed (0: closest)" + _default("seed_rank"),
+    )
+    p.add_argument(
+        "--transient",
+        type=int,
+        default=argparse.SUPPRESS,
+        help="period ends dropped before seeds" + _default("transient"),
+    )
+    p.add_argument(
+        "--extend",
+        type=int,
+        default=argparse.SUPPRESS,
+        metavar="M",
+        help="periods added to the run" + _default("extend"),
+    )
     p.add_argument(
         "--divisor-margin",
         type=float,
-        default=3.0,
-        help="skip seeds within this factor as close to recurring after a divisor of p",
+        default=argparse.SUPPRESS,
+        help="skip seeds within this factor as close to recurring after a divisor of p"
+        + _default("divisor_margin"),
     )
     p.add_argument("--cycles", metavar="FILE", help="start from an orbit of this cycle file")
     p.add_argument("--cycle", type=int, metavar="K", help="index of that orbit (with --cycles)")
-    p.add_argument("--rtol", type=float, default=1e-10, help="map tolerance (rtol = atol)")
+    p.add_argument(
+        "--rtol",
+        type=float,
+        default=argparse.SUPPRESS,
+        help="map tolerance (rtol = atol)" + _default("rtol"),
+    )
     p.add_argument(
         "--jvp-rtol",
         type=float,
-        default=1e-8,
-        help="tolerance of the Newton steps' Jacobian-vector products (0: --rtol)",
+        default=argparse.SUPPRESS,
+        help="tolerance of the Newton steps' Jacobian-vector products (0: --rtol)"
+        + _default("jvp_rtol"),
     )
-    p.add_argument("--tol", type=float, default=1e-9, help="relative residual of an orbit")
-    p.add_argument("--max-iter", type=int, default=20, help="Newton iterations per mubar")
-    p.add_argument("--floquet", type=int, default=4, help="multipliers per orbit (0: none)")
-    p.add_argument("--steps-per-period", type=int, default=1, help="shooting points per period")
+    p.add_argument(
+        "--tol",
+        type=float,
+        default=argparse.SUPPRESS,
+        help="relative residual of an orbit" + _default("tol"),
+    )
+    p.add_argument(
+        "--max-iter",
+        type=int,
+        default=argparse.SUPPRESS,
+        help="Newton iterations per mubar" + _default("max_iter"),
+    )
+    p.add_argument(
+        "--floquet",
+        type=int,
+        default=argparse.SUPPRESS,
+        help="multipliers per orbit (0: none)" + _default("floquet"),
+    )
+    p.add_argument(
+        "--steps-per-period",
+        type=int,
+        default=argparse.SUPPRESS,
+        help="shooting points per period" + _default("steps_per_period"),
+    )
     p.add_argument("-o", "--output", required=True, metavar="OUT.nc", help="NetCDF to write")
     p.add_argument("--figure", metavar="FIG.png", help="also draw multipliers against mubar")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
 
 
 def _cmd_continue(args) -> int:
-    from .pipeline import continuation_to_file
+    from .pipeline import CONTINUATION_DEFAULTS, continuation_to_file
 
-    params = {
-        "period": args.period,
-        "from": args.mubar_from,
-        "to": args.mubar_to,
-        "step": args.step,
-        "min_step": args.min_step,
-        "seed_rank": args.seed_rank,
-        "transient": args.transient,
-        "extend": args.extend,
-        "divisor_margin": args.divisor_margin,
-        "cycles": args.cycles,
-        "cycle": args.cycle,
-        "rtol": args.rtol,
-        "jvp_rtol": args.jvp_rtol,
-        "tol": args.tol,
-        "max_iter": args.max_iter,
-        "floquet": args.floquet,
-        "steps_per_period": args.steps_per_period,
-    }
+    # options left out keep CONTINUATION_DEFAULTS (argparse.SUPPRESS leaves them unset)
+    params = {k: v for k, v in vars(args).items() if k in CONTINUATION_DEFAULTS}
+    params["from"], params["to"] = args.mubar_from, args.mubar_to
     cont = continuation_to_file(
         args.run, params, args.output, figure=args.figure, progress=not args.quiet
     )

@@ -187,11 +187,9 @@ def filament_continuation(
     ``solver``: as for :func:`continue_orbit` (``floquet``, ``tol``, ...).
     """
     from .cycles import ShapeMap
+    from .tangent import with_tangent_method
 
-    base = scene.replace({"integrator.rtol": rtol, "integrator.atol": rtol})
-    if base.integrator.method != "rodas4":
-        # the tangent equations follow the Rosenbrock scheme (see filsim.tangent)
-        base = base.replace({"integrator.method": "rodas4"})
+    base = with_tangent_method(scene.replace({"integrator.rtol": rtol, "integrator.atol": rtol}))
 
     def map_at(mubar):
         return ShapeMap(

@@ -242,6 +242,27 @@ def bifurcation_to_file(
     write_dataset(ds, output)
 
 
+def extended_positions(run, periods: int, progress: bool = True):
+    """A run's period-end positions (M+1, N, dim), with ``periods`` more appended.
+
+    The extra period ends are integrated from the run's last state with the
+    run's own scene, recording period ends only (:func:`filsim.strobe.strobe_scene`).
+    """
+    import numpy as np
+
+    from .io import scene_from_dataset
+    from .simulate import simulate
+    from .strobe import strobe_scene
+
+    positions = np.asarray(run["position"].values)
+    if periods <= 0:
+        return positions
+    more = simulate(
+        strobe_scene(scene_from_dataset(run), periods), positions[-1], progress=progress
+    )
+    return np.concatenate([positions, more.strobe_positions[1:]])
+
+
 def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str | Path) -> None:
     """Search one run's stroboscopic trajectory for periodic orbits and write every attempt.
 
@@ -272,18 +293,14 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
 
     from .cycles import ShapeMap, closest_returns, cycles_dataset, find_cycles
     from .io import attr_value, read_run, scene_attrs, scene_from_dataset, write_dataset
-    from .simulate import simulate
-    from .strobe import strobe_scene
-    from .tangent import TANGENT_METHODS
+    from .tangent import with_tangent_method
 
     run = read_run(run_path)
     rtol = float(params["rtol"])
     scene = scene_from_dataset(run).replace({"integrator.rtol": rtol, "integrator.atol": rtol})
-    if params["jvp"] == "tangent" and scene.integrator.method not in TANGENT_METHODS:
-        # the map's tangent equations follow a Rosenbrock scheme; the map of a run made
-        # with another method (ndf, cvode) is the same map, integrated with rodas4
+    if params["jvp"] == "tangent" and with_tangent_method(scene) is not scene:
         print(f"{run_path}: run made with {scene.integrator.method}; the map uses rodas4")
-        scene = scene.replace({"integrator.method": "rodas4"})
+        scene = with_tangent_method(scene)
     fmap = ShapeMap(
         scene,
         jvp_method=params["jvp"],
@@ -291,12 +308,10 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     )
     coarse = params.get("coarse_rtol")
     jvp_rtol = params.get("jvp_rtol")
-    positions = np.asarray(run["position"].values)
     extend = int(params.get("extend_periods", 0))
     if extend > 0:
         print(f"{run_path}: {extend} more periods from the run's last state", flush=True)
-        more = simulate(strobe_scene(scene_from_dataset(run), extend), positions[-1], progress=True)
-        positions = np.concatenate([positions, more.strobe_positions[1:]])
+    positions = extended_positions(run, extend)
     positions = positions[int(params["transient"]) :]
     states = fmap.states(positions)
     results, unique = find_cycles(
@@ -412,6 +427,27 @@ def drag_comparison_to_file(
     write_dataset(ds, output)
 
 
+# settings of continuation_to_file (and `filsim continue`) that have a default
+CONTINUATION_DEFAULTS: dict[str, Any] = {
+    "period": None,
+    "from": None,
+    "step": 0.01,
+    "min_step": 1e-3,
+    "seed_rank": 0,
+    "transient": 200,
+    "extend": 0,
+    "divisor_margin": 3.0,
+    "cycles": None,
+    "cycle": None,
+    "rtol": 1e-10,
+    "jvp_rtol": 1e-8,
+    "tol": 1e-9,
+    "max_iter": 20,
+    "floquet": 4,
+    "steps_per_period": 1,
+}
+
+
 def continuation_to_file(
     run_path: str | Path,
     params: dict[str, Any],
@@ -448,27 +484,8 @@ def continuation_to_file(
         scene_from_dataset,
         write_dataset,
     )
-    from .simulate import simulate
-    from .strobe import strobe_scene
 
-    p = {
-        "from": None,
-        "step": 0.01,
-        "min_step": 1e-3,
-        "seed_rank": 0,
-        "transient": 200,
-        "extend": 0,
-        "divisor_margin": 3.0,
-        "cycles": None,
-        "cycle": None,
-        "rtol": 1e-10,
-        "jvp_rtol": 1e-8,
-        "tol": 1e-9,
-        "max_iter": 20,
-        "floquet": 4,
-        "steps_per_period": 1,
-        "period": None,
-    }
+    p = dict(CONTINUATION_DEFAULTS)
     unknown = set(params) - set(p) - {"to"}
     if unknown:
         raise ValueError(f"unknown continuation settings: {sorted(unknown)}")
@@ -516,9 +533,7 @@ def continuation_to_file(
             raise ValueError(
                 f"--transient {transient} leaves no period ends of {positions.shape[0]}"
             )
-        if extend > 0:
-            more = simulate(strobe_scene(scene, extend), positions[-1], progress=progress)
-            positions = np.concatenate([positions, more.strobe_positions[1:]])
+        positions = extended_positions(run, extend, progress=progress)
         states = fmap.states(positions[transient:])
         margin = float(p["divisor_margin"])
         seeds = recurrence_seeds(states, period, np.inf, fmap.difference, None, margin)

@@ -97,6 +97,17 @@ HESSIAN_STEP = 1e-5
 TANGENT_METHODS = tuple(sorted(TABLEAUS))
 
 
+def with_tangent_method(scene):
+    """``scene``, or the same scene integrated with rodas4 when its method has no tangent.
+
+    The tangent equations follow a Rosenbrock scheme; the period map of a run
+    made with another method (ndf, cvode) is the same map, integrated with rodas4.
+    """
+    if scene.integrator.method in TANGENT_METHODS:
+        return scene
+    return scene.replace({"integrator.method": "rodas4"})
+
+
 class TangentError(RuntimeError):
     """The tangent integration failed (the same failures as :class:`SimulationError`)."""
 

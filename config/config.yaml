@@ -173,8 +173,8 @@ cycles:
     mubar: 3.35e+5        # one: docs/orbits.md, "Period three"
   continuation:           # results/figures/continuation.png: one periodic orbit followed in
     sigma: 1.0            # mubar from `from` towards `to`, seeded from the run at (sigma, mubar)
-    mubar: 1.67e+6        # extended by `extend` periods (the fig.-3 point's period-1 orbit;
-    period: 1             # docs/orbits.md, "What the fig.-3 point holds")
+    mubar: 1.67e+6        # extended by `extend` periods (the fig.-3 point's period-1 orbit, a
+    period: 1             # saddle; what the run itself lives on: docs/orbits-fig3.md)
     extend: 4400
     from: 1.6199e+6
     to: 1.67e+6
@@ -182,6 +182,21 @@ cycles:
     min_step: 1.25e-4
     max_iter: 30
     floquet: 6
+  branches:               # results/branches/sigma{sigma}.nc: every period-1 orbit converged at the
+                          # smallest mubar of a column, followed up it by pseudo-arclength in
+                          # ln mubar (the straight fixed point is skipped: a family over the
+                          # orientation, where the arclength system is singular). Not run yet at
+                          # this scale; estimated cost: each point takes the dense Jacobian of its
+                          # segments (2N - 2 = 510 tangent directions, 0.75 s of CPU each per
+                          # period at mubar 3.35e4, rtol 1e-10) and ~60 products for the corrector,
+                          # ~7 min of one core; ln(1000) / 0.1 = 70 or more points per column:
+                          # ~12 h per column, ~36 h for the grid (more at large mubar)
+    steps_per_period: 4   # shooting points T/4 apart, as in the search
+    n_shoot: 4
+    step: 0.02            # in ln mubar: 2 % of mubar, growing to max_step after easy steps
+    max_step: 0.1
+    locate_tol: 1.0e-3    # bisection of a bifurcation (arclength)
+    switch_doublings: 1   # follow the doubled branch of a period doubling
 
 # Local vs non-local (Rotne-Prager) drag at a few points (the paper's comparison).
 drag_comparison:

@@ -105,6 +105,8 @@ cycles:
     max_iter: 30
     floquet: 2
     jvp_rtol: 0
+  branches:               # the smoke's first row holds the straight fixed point: skipped
+    max_points: 5         # with its reason (an empty branch diagram)
 
 drag_comparison:
   n_beads: 12

@@ -19,6 +19,7 @@ from snakemake.utils import validate
 
 from filsim.dynamics.phase_files import PHASE_DEFAULTS
 from filsim.mixing.study import SPEC_DEFAULTS
+from filsim.orbits.grid_branches import BRANCH_DEFAULTS
 from filsim.orbits.run_files import CONTINUATION_DEFAULTS, OPTIONAL_SEARCH_KEYS, SEARCH_DEFAULTS
 from filsim.scene import OBSERVABLES, SECTIONS
 from filsim.studies.bench import BENCH_DEFAULTS
@@ -79,6 +80,14 @@ def test_continuation_defaults_are_the_librarys():
     cfg["cycles"]["continuation"].update({"from": 3e4, "to": 3.3e4})
     filled = _validated(cfg)["cycles"]["continuation"]
     assert {k: filled[k] for k in stated} == stated
+
+
+def test_branch_defaults_are_the_librarys():
+    stated = _defaults(_section("cycles", "branches")["properties"])
+    assert stated == BRANCH_DEFAULTS
+    assert "branches" not in _validated(MINIMAL)["cycles"]  # absent: not run
+    filled = _validated({**MINIMAL, "cycles": {"branches": {}}})["cycles"]["branches"]
+    assert filled == BRANCH_DEFAULTS
 
 
 def test_tracers_defaults_are_the_librarys():

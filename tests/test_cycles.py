@@ -654,17 +654,19 @@ def test_table2_comparison_with_the_paper(tmp_path):
     assert rows[1]["paper"] == "1*" and rows[1]["not_found"] == "1"
     assert len(PAPER_TABLE2) == 48
     assert (tmp_path / "t.csv").read_text().splitlines()[0].startswith("mubar,sigma,paper")
-    # fig. 2B puts ours (a 2 x 2 grid, two cells empty) beside the paper's 48 cells
+    # fig. 2B puts the paper's 48 cells above the two confirmed here: a 3 at (1.67e6, 1),
+    # as the paper leads there (ringed), and none at (3.35e7, 0.75)
     import matplotlib
 
     matplotlib.use("Agg")
     from filsim.report.figures import leading_period_figure
-    from filsim.report.tables import write_table2
+    from filsim.report.tables import write_table2_entries
 
-    write_table2([path, tmp_path / "d.nc"], tmp_path / "t2.csv", tmp_path / "t2.tex")
-    fig = leading_period_figure(str(tmp_path / "t2.csv"))
-    ours_ax, paper_ax = fig.axes
-    assert len(ours_ax.collections) == 4 and len(paper_ax.collections) == 48
+    out = [tmp_path / n for n in ("e.csv", "e.tex", "ec.csv")]
+    write_table2_entries([path, tmp_path / "d.nc"], *out, p_max=3)
+    fig = leading_period_figure(str(out[0]))
+    paper_ax, ours_ax = fig.axes[:2]
+    assert len(ours_ax.collections) == 3 and len(paper_ax.collections) == 48
     assert sorted(t.get_text() for t in ours_ax.texts) == ["3"]
     assert "3" in [t.get_text() for t in paper_ax.texts]
 

@@ -264,6 +264,12 @@ def test_smoke_workflow_end_to_end(tmp_path):
     ):
         assert (project / "results" / "figures" / f"{name}.png").is_file()
     assert (project / "results" / "figures" / "continuation.pdf").is_file()
+    assert (project / "results" / "figures" / "table2_classes.png").is_file()
+    assert (project / "results" / "figures" / "branches" / "sigma1.png").is_file()
+    with xr.open_dataset(project / "results" / "branches" / "sigma1.nc") as ds:
+        # the smoke's first row holds the straight fixed point: skipped, with its reason
+        assert ds.sizes["branch"] == 0 and ds.sizes["start"] >= 1
+        assert str(ds["start_status"].values[0]).startswith("skipped: the straight")
     with xr.open_dataset(project / "results" / "continuation" / "continuation.nc") as ds:
         # the smoke's straight fixed point is followed to the end of its range
         assert "continuation.end_low" not in ds.attrs and ds.sizes["value"] >= 2
@@ -346,6 +352,9 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "phase_table": 1,
         "report_pages": 1,
         "publish": 1,
+        "table2_classes_figure": 1,
+        "branches": 1,
+        "branch_figure": 1,
         "all": 1,
     }
 
@@ -361,6 +370,9 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "claims": 1,
         "report_pages": 1,
         "publish": 1,
+        "table2_classes_figure": 1,
+        "branches": 1,
+        "branch_figure": 1,
         "all": 1,
     }
     # a key the search does not have stops the DAG; a point off the grid is reported

@@ -122,6 +122,7 @@ def get_final_output():
             "fig2a_phase_diagram",
             "fig2a_drag_comparison",
             "fig2b_leading_period",
+            "table2_classes",
             "fig3ab_orbit",
             "fig3c_theta_map",
             "fig4_bifurcation",
@@ -144,7 +145,25 @@ def get_final_output():
         if config["cycles"].get("continuation")
         else []
     )
-    return shapes + bench + figures + tables + comparison + tracers + continuation
+    branches = (
+        expand(
+            "results/figures/branches/sigma{sigma}.{ext}",
+            sigma=SIGMAS,
+            ext=["png", "pdf"],
+        )
+        if config["cycles"].get("branches")
+        else []
+    )
+    return (
+        shapes
+        + bench
+        + figures
+        + tables
+        + comparison
+        + tracers
+        + continuation
+        + branches
+    )
 
 
 # Results tables shown in the report (one page each, workflow/rules/report.smk)

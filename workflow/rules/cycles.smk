@@ -50,7 +50,7 @@ rule table2:
 
 rule leading_period_figure:
     input:
-        "results/tables/table2_cycles.csv",
+        "results/tables/table2_entries.csv",
     output:
         png="results/figures/fig2b_leading_period.png",
         pdf="results/figures/fig2b_leading_period.pdf",
@@ -64,6 +64,30 @@ rule leading_period_figure:
         runtime=10,
     params:
         figure="leading_period",
+    script:
+        "../scripts/figure.py"
+
+
+rule table2_classes_figure:
+    input:
+        "results/tables/table2_entries.csv",
+    output:
+        png=report(
+            "results/figures/table2_classes.png",
+            caption="../report/table2_classes.rst",
+            category="periodic orbits",
+        ),
+        pdf="results/figures/table2_classes.pdf",
+    log:
+        "results/logs/table2_classes_figure.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        figure="table2_classes",
     script:
         "../scripts/figure.py"
 
@@ -123,3 +147,59 @@ if config["cycles"].get("continuation"):
             ),
         script:
             "../scripts/continuation.py"
+
+
+# Every period-1 orbit converged at a sigma column's smallest mubar, followed up the
+# column by pseudo-arclength (`cycles.branches`; beyond the paper), drawn over fig. 4's
+# Theta where that figure's sigma is the column's.
+if config["cycles"].get("branches"):
+
+    rule branches:
+        input:
+            lambda wc: expand(
+                "results/cycles/sigma{sigma}/mubar{mubar}.nc",
+                sigma=wc.sigma,
+                mubar=MUBARS,
+            ),
+        output:
+            "results/branches/sigma{sigma}.nc",
+        log:
+            "results/logs/branches/sigma{sigma}.log",
+        benchmark:
+            "results/benchmarks/branches/sigma{sigma}.tsv"
+        conda:
+            "../envs/filsim.yaml"
+        threads: 1
+        resources:
+            mem_mb=2000,
+            runtime=600,
+        params:
+            branches=canonical(config["cycles"]["branches"]),
+        script:
+            "../scripts/branches.py"
+
+    rule branch_figure:
+        input:
+            branches="results/branches/sigma{sigma}.nc",
+            theta=lambda wc: (
+                [f"results/theta/sigma{BIFURCATION_SIGMA}.nc"]
+                if wc.sigma == BIFURCATION_SIGMA
+                else []
+            ),
+        output:
+            png=report(
+                "results/figures/branches/sigma{sigma}.png",
+                caption="../report/branches.rst",
+                category="periodic orbits",
+            ),
+            pdf="results/figures/branches/sigma{sigma}.pdf",
+        log:
+            "results/logs/branch_figure/sigma{sigma}.log",
+        conda:
+            "../envs/filsim.yaml"
+        threads: 1
+        resources:
+            mem_mb=1000,
+            runtime=10,
+        script:
+            "../scripts/branch_figure.py"

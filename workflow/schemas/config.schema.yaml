@@ -249,6 +249,29 @@ properties:
           max_iter: {type: integer, minimum: 1, default: 20}
           floquet: {type: integer, minimum: 0, default: 4}
           steps_per_period: {type: integer, minimum: 1, default: 1}
+      branches:
+        description: >
+          every period-1 orbit converged at the smallest mubar of each sigma column followed up
+          the column by pseudo-arclength (filsim.orbits.grid_branches.branches_to_file; its
+          BRANCH_DEFAULTS holds the same defaults); absent: not run
+        type: object
+        additionalProperties: false
+        properties:
+          rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-10}
+          tol: {type: number, exclusiveMinimum: 0, default: 1.0e-9}
+          max_iter: {type: integer, minimum: 1, default: 20}
+          step: {type: number, exclusiveMinimum: 0, default: 0.02}
+          min_step: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
+          max_step: {type: number, exclusiveMinimum: 0, default: 0.1}
+          max_turn: {type: number, exclusiveMinimum: 0, default: 0.3}
+          locate_tol: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
+          max_points: {type: integer, minimum: 1, default: 300}
+          steps_per_period: {type: integer, minimum: 1, default: 1}
+          n_shoot: {type: integer, minimum: 1, default: 1}
+          switch_doublings: {type: integer, minimum: 0, default: 0}
+          below: {type: number, minimum: 0, maximum: 1, default: 0.5}
+          above: {type: number, minimum: 0, default: 0.0}
+          duplicate_tol: {type: number, minimum: 0, default: 1.0e-6}
   drag_comparison:
     description: local vs Rotne-Prager drag at a few points (filsim.studies.drag.drag_comparison_to_file)
     type: object

@@ -9,6 +9,7 @@ from filsim.report.figures import (
     phase_diagram_figure,
     save_figure,
     setup_sketch_figure,
+    table2_classes_figure,
     theta_map_figure,
 )
 from filsim.workflow import logged
@@ -20,11 +21,17 @@ FIGURES = {
     "drag_comparison": drag_comparison_figure,
 }
 
+# figures drawn from a CSV table, not a NetCDF dataset
+CSV_FIGURES = {
+    "leading_period": leading_period_figure,
+    "table2_classes": table2_classes_figure,
+}
+
 
 def main(inputs, params, output, log):
     with logged(log, output):
-        if params.figure == "leading_period":
-            save_figure(leading_period_figure(inputs[0]), output.png, output.pdf)
+        if params.figure in CSV_FIGURES:
+            save_figure(CSV_FIGURES[params.figure](inputs[0]), output.png, output.pdf)
             return
         ds = read_dataset(inputs[0])
         if params.figure == "orbit":

@@ -710,6 +710,7 @@ def filament_branches(
     n_shoot: int = 1,
     settings: ArclengthSettings = ArclengthSettings(tol=1e-9),
     switch_doublings: int = 0,
+    log_mubar: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> list[Branch]:
     """Branches of a period-``period`` orbit of the filament's map in mubar.
@@ -718,7 +719,12 @@ def filament_branches(
     (:class:`~filsim.orbits.maps.ShapeMap`, ``steps_per_period``) is integrated
     with rodas4 at ``rtol = atol = rtol`` and differentiated by its tangent
     equations. The parameter is scaled by ``mubar_from`` (a step of 0.01 is 1 %
-    of it); ``settings.bounds`` are in mubar. The orbit measure is Theta
+    of it); with ``log_mubar`` it is ``ln(mubar / mubar_from)`` instead,
+    unscaled (a step of 0.01 is 1 % of the current mubar, the natural measure
+    on a log-spaced grid; zero at the start, so that ``dF/dp``'s difference
+    step stays that of a scaled parameter), and the branches' parameters and
+    brackets are ``ln(mubar / mubar_from)``.
+    ``settings.bounds`` are in mubar either way. The orbit measure is Theta
     (:func:`filsim.shape.theta`, radians) at the orbit's first period end. The
     straight filament is a family of fixed points over the orientation (a
     multiplier 1 everywhere), for which the bordered system is singular: follow
@@ -742,14 +748,28 @@ def filament_branches(
     def theta(orbit):
         return float(shape.theta(first_map.to_positions(orbit[0])))
 
+    start, scale, at = float(mubar_from), abs(float(mubar_from)), map_at
+    if log_mubar:
+        low, high = settings.bounds
+        settings = dataclasses.replace(
+            settings,
+            bounds=tuple(
+                math.log(b / float(mubar_from)) if b > 0 else -math.inf for b in (low, high)
+            ),
+        )
+        start, scale = 0.0, 1.0
+
+        def at(log_ratio):
+            return map_at(float(mubar_from) * math.exp(log_ratio))
+
     return follow_branches(
-        map_at,
+        at,
         guess,
         period,
-        float(mubar_from),
+        start,
         direction=direction,
         n_shoot=n_shoot,
-        scale=abs(float(mubar_from)),
+        scale=scale,
         settings=settings,
         measure=theta,
         switch_doublings=switch_doublings,

@@ -446,92 +446,6 @@ def cpdf_figure(ds: xr.Dataset):
     return fig
 
 
-def leading_period_figure(table_csv: str):
-    """Fig. 2B: the leading period (first in Sharkovskii's order) of each point's cycles.
-
-    Left: this pipeline's orbits; right: the paper's table II
-    (:data:`filsim.tables.PAPER_TABLE2`), on the same axes, so that the two
-    can be compared point by point.
-    """
-    import csv as _csv
-
-    from ..orbits.sharkovskii import leading_period
-    from .tables import PAPER_TABLE2
-
-    with open(table_csv) as stream:
-        rows = list(_csv.reader(stream))
-    sigmas = [float(h.split("=")[1]) for h in rows[0][1:]]
-    ours = {}
-    for row in rows[1:]:
-        for sigma, cell in zip(sigmas, row[1:], strict=True):
-            periods = [int(p) for p in cell.split(",")] if cell not in ("-", "") else []
-            ours[(float(row[0]), sigma)] = periods
-    paper = {key: list(value[0]) for key, value in PAPER_TABLE2.items()}
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
-    for ax, cells, title in (
-        (axes[0], ours, "this pipeline (relative residual <= 1e-9)"),
-        (axes[1], paper, "paper, table II (residual 2e-2)"),
-    ):
-        for (mubar, sigma), periods in cells.items():
-            lead = leading_period(periods)
-            if lead == 0:
-                ax.scatter(mubar, sigma, marker="x", c="0.6", s=40)
-                continue
-            ax.scatter(mubar, sigma, s=90, c="tab:purple" if lead == 3 else "tab:blue")
-            ax.annotate(str(lead), (mubar, sigma), ha="center", va="center", fontsize=7, color="w")
-        ax.set_xscale("log")
-        ax.set_xlabel(r"$\bar\mu$")
-        ax.set_title(title, fontsize=10)
-        ax.grid(True, which="both", alpha=0.3)
-    axes[0].set_ylabel(r"$\sigma$")
-    fig.suptitle("leading period in Sharkovskii's order (fig. 2B); x: no orbit converged")
-    fig.tight_layout()
-    return fig
-
-
-def orbit_figure(cycles: xr.Dataset, prefer_period: int = 3):
-    """Fig. 3A-B: one converged orbit in real space and in kappa(s) at t = 0, T, 2T, ..."""
-    from ..shape import positions_from_curvature
-
-    ok = np.flatnonzero(cycles["success"].values.astype(bool))
-    fig, (ax_r, ax_k) = plt.subplots(1, 2, figsize=(10, 4.5))
-    if ok.size == 0:
-        for ax in (ax_r, ax_k):
-            ax.text(0.5, 0.5, "no converged orbit", ha="center", va="center")
-        return fig
-    periods = cycles["period"].values[ok]
-    pick = ok[np.argmin(np.abs(periods - prefer_period))]
-    period = int(cycles["period"].values[pick])
-    rest = float(cycles.attrs["derived.rest_length"])
-    arc = cycles["joint"].values * rest
-    cmap = plt.get_cmap("viridis")
-    for k in range(period + 1):
-        point = k % period
-        kappa = cycles["curvature"].values[pick, point]
-        bonds = cycles["bond_length"].values[pick, point]
-        psi = float(cycles["orientation"].values[pick, point])
-        pos = positions_from_curvature(kappa, rest, np.zeros(2), psi, bond_lengths=bonds)
-        colour = cmap(k / max(period, 1))
-        style = "--" if k == period else "-"
-        label = f"t = {k} T" + (" (on top of 0)" if k == period else "")
-        mid = pos[pos.shape[0] // 2]
-        ax_r.plot(pos[:, 0] - mid[0], pos[:, 1] - mid[1], style, color=colour, label=label)
-        ax_k.plot(arc, kappa, style, color=colour, label=label)
-    ax_r.set_aspect("equal", adjustable="datalim")
-    ax_r.set_title(f"period-{period} orbit in real space")
-    ax_k.set_xlabel("arc length s")
-    ax_k.set_ylabel(r"$\kappa(s)$")
-    ax_k.set_title(f"residual {float(cycles['residual'].values[pick]):.2g}")
-    ax_k.legend(fontsize=8)
-    fig.suptitle(
-        rf"$\bar\mu$ = {float(cycles.attrs['derived.mubar']):.3g}, "
-        rf"$\sigma$ = {float(cycles.attrs['flow.sigma']):g} (fig. 3A-B)",
-        fontsize=10,
-    )
-    fig.tight_layout()
-    return fig
-
-
 def drag_comparison_figure(ds: xr.Dataset):
     """Phases with local drag (left) and Rotne-Prager drag (right) at the same points."""
     from ..dynamics.phases import PHASES
@@ -572,60 +486,13 @@ def drag_comparison_figure(ds: xr.Dataset):
     return fig
 
 
-def continuation_figure(ds: xr.Dataset):
-    """A continuation in a parameter: Floquet multipliers, the one closest to 1, residuals,
-    and where the orbit ends (shaded)."""
-    name = ds.attrs.get("continuation.parameter", "parameter")
-    values = ds[name].values
-    mult = ds["floquet_real"].values + 1j * ds["floquet_imag"].values
-    fig, (ax_m, ax_one, ax_r) = plt.subplots(1, 3, figsize=(14, 4.2))
-    label = r"$\bar\mu$" if name == "mubar" else name
-    real = np.abs(mult.imag) <= 1e-9 * np.maximum(np.abs(mult), 1.0)
-    for k in range(mult.shape[1]):
-        col = mult[:, k]
-        ok = np.isfinite(col)
-        on = ok & real[:, k]
-        off = ok & ~real[:, k]
-        ax_m.plot(values[on], col[on].real, "o", ms=4, color="C0")
-        ax_m.plot(values[off], np.abs(col[off]), "s", ms=4, mfc="none", color="C1")
-    ax_m.plot([], [], "o", color="C0", label=r"real $\lambda$")
-    ax_m.plot([], [], "s", mfc="none", color="C1", label=r"$|\lambda|$, complex pair")
-    ax_m.axhline(1.0, color="k", lw=0.8)
-    # a fold shows as a real multiplier going to 1 (a Neimark-Sacker as a pair with |lambda| -> 1)
-    if mult.size:
-        dist_real = np.where(real & np.isfinite(mult), np.abs(mult - 1.0), np.inf).min(axis=1)
-        dist_pair = np.where(~real & np.isfinite(mult), np.abs(np.abs(mult) - 1.0), np.inf).min(
-            axis=1
-        )
-        for dist, style, text in (
-            (dist_real, "o-", r"real: $\min|\lambda - 1|$"),
-            (dist_pair, "s--", r"pairs: $\min||\lambda| - 1|$"),
-        ):
-            ok = np.isfinite(dist) & (dist > 0)
-            if ok.any():
-                ax_one.semilogy(values[ok], dist[ok], style, ms=4, mfc="none", label=text)
-        ax_one.legend(fontsize=8)
-    ax_r.semilogy(values, ds["residual"].values, "o-", ms=4, label="converged")
-    failed = ds[f"failed_{name}"].values
-    if failed.size:
-        ax_r.semilogy(failed, ds["failed_residual"].values, "x", color="C3", label="failed")
-    low, high = ds.attrs.get("continuation.end_low", ""), ds.attrs.get("continuation.end_high", "")
-    title = f"period-{ds.attrs.get('continuation.period', '?')} orbit"
-    if low != "" and high != "":
-        for ax in (ax_m, ax_one, ax_r):
-            ax.axvspan(float(low), float(high), color="C3", alpha=0.2, lw=0)
-        ax_m.plot([], [], "s", color="C3", alpha=0.3, label="orbit ends")
-        title += f", ends between {float(low):.5g} and {float(high):.5g}"
-    for ax in (ax_m, ax_one, ax_r):
-        ax.set_xlabel(label)
-    ax_m.set_ylabel("Floquet multiplier")
-    ax_m.legend(fontsize=8)
-    ax_one.set_ylabel("distance of the multipliers from the unit circle")
-    ax_r.set_ylabel(r"relative residual $|F|/|X|$")
-    ax_r.legend(fontsize=8)
-    sigma = ds.attrs.get("flow.sigma")
-    if sigma is not None:
-        title += rf", $\sigma$ = {float(sigma):g}"
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    return fig
+# the orbit figures live in their own module; their names stay importable from here
+from .orbit_figures import (  # noqa: E402, F401
+    ENTRY_CLASS_COLOURS,
+    ORBIT_TIME_COLOURS,
+    branch_figure,
+    continuation_figure,
+    leading_period_figure,
+    orbit_figure,
+    table2_classes_figure,
+)

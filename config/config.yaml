@@ -51,10 +51,46 @@ theta_map:                # fig. 3C: period three in Theta
   sigma: 0.75
   mubar: 3.35e+5
 
-bifurcation:              # fig. 4: Theta after the transient over a log-spaced mubar range
-  sigma: 0.75
-  mubar: {start: 3.35e+4, stop: 3.35e+7, num: 24}
+# Fig. 2A over table I's ranges (filsim.dynamics.phase_grid, filsim.dynamics.robustness):
+# every point run several times with what should not matter changed, each run labelled;
+# results/phase_grid/phases.nc and results/tables/phase_{labels,robustness,buckling}.*
+phase_grid:
+  mubar:                  # grid.mubar (table II's rows) and log-spaced values filling every
+    start: 1.256e+4       # gap wider than max_step decades, from start to stop (table I):
+    stop: 8.37e+7         # 26 values
+    max_step: 0.2
+  sigma: [0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0]   # table I's range, table II's columns
+  periods: 600            # periods per run
+  integrator:             # laid over scene.integrator for these runs and fig. 4's
+    method: ndf           # the fastest accurate method for strobe-only runs (README)
+    rtol: 1.0e-7          # the tolerance study: docs/phases.md,
+    atol: 1.0e-7          # results/tables/phase_tolerance.md
+  long_factor: 2          # the base run goes on to 1200 periods: the long label
+  lyapunov_periods: 0     # no Lyapunov estimate (the labels do not use it)
+  variants:               # one thing changed each
+    coarse: {n_beads: 128}           # d/a kept (Scene.at_resolution)
+    fine: {n_beads: 512}
+    tight: {tol_factor: 0.1}         # rtol and atol 10x tighter
+    noise: {set: {initial.perturbation.noise: 1.0e-5, initial.perturbation.seed: 1}}
+  tolerance_study:        # labels and orbit Theta between each tolerance and the next
+    tolerances: [1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9]
+    theta_target: 1.0e-3  # [rad], 10x below what fig. 4 resolves (markers ~1e-2 rad)
+    points:
+      - {sigma: 1.0, mubar: 6.67e+4}     # buckled (period 1)
+      - {sigma: 0.75, mubar: 9.57e+4}    # buckled (period 1)
+      - {sigma: 0.75, mubar: 2.23e+5}    # period 2 in fig. 2A at rodas4, 1e-6
+      - {sigma: 0.75, mubar: 3.35e+5}    # period 3 (fig. 3C)
+      - {sigma: 0.75, mubar: 1.67e+6}    # complex
+      - {sigma: 1.25, mubar: 1.67e+6}    # complex transient
+      - {sigma: 1.0, mubar: 1.256e+4}    # straight
+
+bifurcation:              # fig. 4: Theta after the transient over a log-spaced mubar range,
+  sigma: 0.75             # run with phase_grid's integrator and periods
+  mubar: {start: 3.35e+4, stop: 3.35e+7, num: 400}
+  zoom: {start: 2.9e+5, stop: 3.9e+5, num: 200}    # around the period-3 window
+  window: {period: 3, near: 3.35e+5}
   keep: 100               # period ends plotted per mubar
+  return_maps: 4          # complex points of the Theta return-map figure
 
 figures:
   max_shapes: 6           # period ends drawn per shapes figure

@@ -31,10 +31,26 @@ theta_map:
   sigma: 1.0
   mubar: 3.35e+5
 
+phase_grid:
+  mubar: {start: 3.35e+4, stop: 3.35e+5, max_step: 1.0}   # the grid's two values
+  sigma: [1.0]
+  periods: 10
+  integrator: {method: ndf, rtol: 1.0e-5, atol: 1.0e-5}
+  variants:               # merged over config.yaml's (tight and noise stay)
+    coarse: {n_beads: 8}
+    fine: {n_beads: 32}
+  tolerance_study:
+    tolerances: [1.0e-4, 1.0e-5]
+    points:
+      - {sigma: 1.0, mubar: 3.35e+4}
+
 bifurcation:
   sigma: 1.0
-  mubar: {start: 3.35e+4, stop: 3.35e+5, num: 3}
+  mubar: {start: 3.35e+4, stop: 3.35e+5, num: 2}
+  zoom: {start: 3.35e+4, stop: 3.35e+5, num: 2}    # the same runs as the scan
+  window: {period: 1, near: 3.35e+4}
   keep: 4
+  return_maps: 2
 
 figures:
   max_shapes: 3

@@ -11,7 +11,6 @@ import xarray as xr
 import yaml
 
 from filsim.report import pages
-from filsim.report.tables import write_phase_table
 
 ROOT = Path(__file__).resolve().parents[1]
 CAPTIONS = ROOT / "workflow" / "report"
@@ -119,34 +118,3 @@ def test_phase_label(code, period, label):
     from filsim.report.tables import phase_label
 
     assert phase_label(code, period) == label
-
-
-def test_phase_table_has_one_row_per_point_mubar_first(tmp_path):
-    sigma, mubar = [0.75, 1.0], [3.35e4, 3.35e5, 3.35e6]
-    code = np.array([[0, 2, 3], [1, 2, 4]], dtype=float)
-    period = np.array([[1, 2, 0], [1, 3, 1]], dtype=float)
-    valid = np.array([[1, 1, 0], [1, 1, 1]], dtype=float)
-    ds = xr.Dataset(
-        {
-            "phase_code": (("sigma", "mubar"), code),
-            "period": (("sigma", "mubar"), period),
-            "residual": (("sigma", "mubar"), np.full((2, 3), 1e-3)),
-            "valid": (("sigma", "mubar"), valid),
-        },
-        coords={"sigma": sigma, "mubar": mubar},
-    )
-    path = tmp_path / "phases.nc"
-    ds.to_netcdf(path)
-    rows = write_phase_table(path, tmp_path / "phases.csv")
-    assert [(r["mubar"], r["sigma"], r["phase"]) for r in rows] == [
-        ("3.35e+04", "0.75", "straight"),
-        ("3.35e+04", "1", "buckled"),
-        ("3.35e+05", "0.75", "periodic-2"),
-        ("3.35e+05", "1", "periodic-3"),
-        ("3.35e+06", "0.75", "complex"),
-        ("3.35e+06", "1", "complex_transient"),
-    ]
-    assert rows[4]["crossed_itself"] == "yes" and rows[0]["crossed_itself"] == "no"
-    assert "lyapunov_per_period" not in rows[0]  # absent from the file, left out
-    header = (tmp_path / "phases.csv").read_text().splitlines()[0]
-    assert header == "mubar,sigma,phase,period,residual,crossed_itself"

@@ -167,7 +167,7 @@ def test_slurm_profile_resolves(tmp_path):
         project,
     )
     jobs = _job_counts(proc)
-    assert jobs["simulate"] == 3 and jobs["all"] == 1
+    assert jobs["simulate"] == 2 and jobs["phase_run"] == 10 and jobs["all"] == 1
 
 
 def test_lint_is_clean():
@@ -241,16 +241,43 @@ def test_smoke_workflow_end_to_end(tmp_path):
     project = _copy_project(tmp_path)
     _run(["--cores", "2", "--configfile", "config/smoke.yaml"], project)
     runs = sorted((project / "results" / "runs").rglob("*.nc"))
-    # two grid points, plus the bifurcation range's middle value (its ends are grid points)
-    assert [p.name for p in runs] == ["mubar106000.nc", "mubar33500.nc", "mubar335000.nc"]
+    # the two grid points (fig. 4's runs are the phase grid's kind, in results/theta)
+    assert [p.name for p in runs] == ["mubar33500.nc", "mubar335000.nc"]
     for path in runs:
         with xr.open_dataset(path) as ds:
             assert ds.attrs["status"] == 0
             assert ds.sizes["strobe"] == 11
             assert int(ds.attrs["filament.n_beads"]) == 16
+    # the phase grid: every point with its base, long and variant labels
     with xr.open_dataset(project / "results" / "phases.nc") as ds:
-        assert ds.sizes == {"sigma": 1, "mubar": 2}
+        assert ds.sizes == {"variant": 6, "sigma": 1, "mubar": 2}
+        assert list(ds["variant"].values) == ["base", "long", "coarse", "fine", "tight", "noise"]
+        assert list(ds["n_beads"].sel(variant=["base", "coarse", "fine"]).values[:, 0, 0]) == [
+            16,
+            8,
+            32,
+        ]
+        assert list(ds["run_periods"].sel(variant=["base", "long", "tight"]).values[:, 0, 0]) == [
+            20,
+            20,
+            10,
+        ]
         assert set(ds["phase_code"].values.ravel()) <= set(range(5))
+        assert set(ds["run_phase_code"].values.ravel()) <= set(range(5))
+    # the base run's label alone, per point, as a single run's classification
+    with xr.open_dataset(project / "results" / "phases" / "sigma1" / "mubar335000.nc") as ds:
+        assert ds.attrs["variant"] == "base" and ds.attrs["run_periods"] == 10
+    for name in (
+        "phase_robustness",
+        "phase_buckling",
+        "phase_tolerance",
+        "bifurcation_periods",
+        "bifurcation_window",
+    ):
+        assert (project / "results" / "tables" / f"{name}.csv").is_file()
+        assert (project / "results" / "tables" / f"{name}.md").read_text().startswith("# ")
+    with xr.open_dataset(project / "results" / "theta" / "sigma1_zoom.nc") as ds:
+        assert ds.sizes["mubar"] == 2 and ds.attrs["integrator.method"] == "ndf"
     for name in (
         "fig1_setup",
         "fig2a_phase_diagram",
@@ -259,6 +286,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "fig3ab_orbit",
         "fig3c_theta_map",
         "fig4_bifurcation",
+        "fig4_theta_return_maps",
         "fig5ab_tracers",
         "fig5c_msd",
     ):
@@ -307,12 +335,12 @@ def test_smoke_workflow_end_to_end(tmp_path):
     # every figure and table has a report page with its caption, and the snapshot
     # (in results/published for the smoke config) holds every table with its provenance
     pages = project / "results" / "report"
-    for name in ("fig2a_phase_diagram", "tables/table2_vs_paper", "tables/phases"):
+    for name in ("fig2a_phase_diagram", "tables/table2_vs_paper", "tables/phase_robustness"):
         page = (pages / f"{name}.html").read_text()
         assert "<h1>" in page and "class='caption'" in page
     assert "data:image/png;base64," in (pages / "fig2a_phase_diagram.html").read_text()
     published = project / "results" / "published"
-    for name in ("table1_parameters", "table2_cycles", "table2_vs_paper", "phases"):
+    for name in ("table1_parameters", "table2_cycles", "table2_vs_paper", "phase_robustness"):
         assert (published / f"{name}.csv").read_bytes() == (
             project / "results" / "tables" / f"{name}.csv"
         ).read_bytes()
@@ -340,16 +368,17 @@ def test_smoke_workflow_end_to_end(tmp_path):
     jobs = _job_counts(_run(["-n", "--configfile", "config/changed.yaml"], project))
     assert jobs == {
         "simulate": 1,
-        "phases": 1,
+        "phase_run": 5,
+        "phase_label": 1,
+        "phase_robustness": 1,
         "shapes_figure": 1,
-        "phase_diagram": 1,
         "phase_diagram_figure": 1,
+        "bifurcation_figure": 1,
         "table1": 1,
         "cycles": 1,
         "table2": 1,
         "leading_period_figure": 1,
         "claims": 1,
-        "phase_table": 1,
         "report_pages": 1,
         "publish": 1,
         "table2_classes_figure": 1,
@@ -392,14 +421,18 @@ def test_smoke_workflow_end_to_end(tmp_path):
     (project / "config" / "changed.yaml").write_text(yaml.safe_dump(smoke, sort_keys=True))
     jobs = _job_counts(_run(["-n", "--configfile", "config/changed.yaml"], project))
     assert jobs == {
-        "phases": 2,
-        "phase_diagram": 1,
+        "phase_label": 2,
+        "phase_robustness": 1,
         "phase_diagram_figure": 1,
+        "bifurcation": 1,
+        "bifurcation_zoom": 1,
+        "bifurcation_figure": 1,
+        "theta_return_map_figure": 1,
+        "tolerance_study": 1,
         "drag_comparison": 1,
         "drag_comparison_figure": 1,
         "drag_table": 1,
         "claims": 1,
-        "phase_table": 1,
         "report_pages": 1,
         "publish": 1,
         "all": 1,

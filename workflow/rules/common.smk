@@ -4,13 +4,18 @@ import os
 import sys
 from pathlib import Path
 
+from filsim.dynamics.phase_grid import (
+    BASE,
+    fill_log_grid,
+    log_values,
+    variant_names,
+)
 from filsim.workflow import (
     ConfigError,
     canonical,
     check_config_scenes,
     cycles_params,
     grid_label,
-    log_grid,
     point_scene,
     validate_config,
 )
@@ -49,7 +54,22 @@ for _point in config["cycles"]["points"]:
             file=sys.stderr,
         )
 BIFURCATION_SIGMA = grid_label(config["bifurcation"]["sigma"])
-BIFURCATION_MUBARS = [grid_label(m) for m in log_grid(**config["bifurcation"]["mubar"])]
+BIFURCATION_VALUES = log_values(**config["bifurcation"]["mubar"])
+BIFURCATION_MUBARS = [grid_label(m) for m in BIFURCATION_VALUES]
+ZOOM_VALUES = log_values(**config["bifurcation"]["zoom"])
+ZOOM_MUBARS = [grid_label(m) for m in ZOOM_VALUES]
+# fig. 2A's grid: table II's rows (grid.mubar) and fillers over table I's range
+PHASE_GRID = config["phase_grid"]
+PHASE_MUBAR_VALUES = fill_log_grid(config["grid"]["mubar"], **PHASE_GRID["mubar"])
+PHASE_MUBARS = [grid_label(m) for m in PHASE_MUBAR_VALUES]
+PHASE_SIGMAS = [grid_label(s) for s in PHASE_GRID["sigma"]]
+PHASE_LABELS = variant_names(PHASE_GRID)  # base, long, then the variants
+PHASE_RUNS = [BASE, *PHASE_GRID["variants"]]
+TOLERANCE_STUDY = PHASE_GRID["tolerance_study"]
+TOL_OF = {grid_label(t): t for t in TOLERANCE_STUDY["tolerances"]}
+TOLERANCE_POINTS = [
+    (grid_label(p["sigma"]), grid_label(p["mubar"])) for p in TOLERANCE_STUDY["points"]
+]
 
 
 def _by_label(*values):
@@ -60,13 +80,18 @@ def _by_label(*values):
 # scene takes the config's value itself, never one parsed back from a file name.
 MUBAR_OF = _by_label(
     *config["grid"]["mubar"],
-    *log_grid(**config["bifurcation"]["mubar"]),
+    *PHASE_MUBAR_VALUES,
+    *BIFURCATION_VALUES,
+    *ZOOM_VALUES,
+    *[p["mubar"] for p in TOLERANCE_STUDY["points"]],
     config["theta_map"]["mubar"],
     config["cycles"]["orbit_point"]["mubar"],
     *[c["mubar"] for c in [config["cycles"].get("continuation")] if c],
 )
 SIGMA_OF = _by_label(
     *config["grid"]["sigma"],
+    *PHASE_GRID["sigma"],
+    *[p["sigma"] for p in TOLERANCE_STUDY["points"]],
     config["bifurcation"]["sigma"],
     config["theta_map"]["sigma"],
     config["cycles"]["orbit_point"]["sigma"],
@@ -78,8 +103,9 @@ def config_value(table, label, name):
     """The config's value whose file-name label is ``label`` (a run the config asks for)."""
     if label not in table:
         raise ValueError(
-            f"{name} {label}: no such value in the config (grid, bifurcation, theta_map, "
-            f"cycles.orbit_point, cycles.continuation); known: {sorted(table, key=float)}"
+            f"{name} {label}: no such value in the config (grid, phase_grid, bifurcation, "
+            "theta_map, cycles.orbit_point, cycles.continuation); known: "
+            f"{sorted(table, key=float)}"
         )
     return table[label]
 
@@ -87,6 +113,8 @@ def config_value(table, label, name):
 wildcard_constraints:
     sigma=r"[0-9.e+-]+",
     mubar=r"[0-9.e+-]+",
+    tol=r"[0-9.e+-]+",
+    variant="|".join(PHASE_RUNS),
 
 
 def run_scene(wildcards):
@@ -126,6 +154,7 @@ def get_final_output():
             "fig3ab_orbit",
             "fig3c_theta_map",
             "fig4_bifurcation",
+            "fig4_theta_return_maps",
         ],
         ext=["png", "pdf"],
     )
@@ -140,6 +169,17 @@ def get_final_output():
         ext=["png", "pdf"],
     )
     comparison = ["results/tables/table2_vs_paper.csv"]
+    phase_tables = expand(
+        "results/tables/{name}.{ext}",
+        name=[
+            "phase_robustness",
+            "phase_buckling",
+            "phase_tolerance",
+            "bifurcation_periods",
+            "bifurcation_window",
+        ],
+        ext=["csv", "md"],
+    )
     continuation = (
         ["results/figures/continuation.png", "results/figures/continuation.pdf"]
         if config["cycles"].get("continuation")
@@ -160,6 +200,7 @@ def get_final_output():
         + figures
         + tables
         + comparison
+        + phase_tables
         + tracers
         + continuation
         + branches
@@ -224,12 +265,13 @@ publish_table(
     "table1.rst",
 )
 publish_table(
-    "phases",
-    "results/tables/phases.csv",
-    "Phase of each grid point (fig. 2A) with its evidence",
+    "phase_robustness",
+    "results/tables/phase_robustness.csv",
+    "Phase of each grid point (fig. 2A): the consensus and every robustness run's label",
     "phases",
     "Fig. 2A phase table",
     "phase_table.rst",
+    md="results/tables/phase_robustness.md",
 )
 publish_table(
     "drag_comparison",
@@ -271,3 +313,61 @@ publish_table(
     "Table II: our cycles against the paper's",
     "table2_vs_paper.rst",
 )
+
+
+# The phase grid (fig. 2A), its tolerance study and fig. 4's runs.
+
+
+def phase_run_params(wildcards):
+    """The scene of one phase-grid run (filsim.dynamics.phase_grid.phase_run_scene)."""
+    from filsim.dynamics.phase_grid import phase_run_scene
+
+    scene = phase_run_scene(
+        config["scene"],
+        PHASE_GRID,
+        wildcards.variant,
+        mubar=config_value(MUBAR_OF, wildcards.mubar, "mubar"),
+        sigma=config_value(SIGMA_OF, wildcards.sigma, "sigma"),
+    )
+    return canonical(scene.to_dict())
+
+
+def phase_label_input(wildcards):
+    """Every run of the point: the base run and each variant's."""
+    return [
+        f"results/phase_grid/runs/{run}/sigma{wildcards.sigma}/mubar{wildcards.mubar}.nc"
+        for run in PHASE_RUNS
+    ]
+
+
+def phase_label_sources():
+    """(label, run, periods judged) of every label (filsim.dynamics.phase_grid.label_source)."""
+    from filsim.dynamics.phase_grid import label_source
+
+    return [[name, *label_source(PHASE_GRID, name)] for name in PHASE_LABELS]
+
+
+def tolerance_run_params(wildcards):
+    from filsim.dynamics.phase_grid import base_scene
+
+    tol = TOL_OF[wildcards.tol]
+    scene = base_scene(config["scene"], PHASE_GRID).at_point(
+        config_value(MUBAR_OF, wildcards.mubar, "mubar"),
+        config_value(SIGMA_OF, wildcards.sigma, "sigma"),
+        PHASE_GRID["periods"],
+    )
+    return canonical(
+        scene.replace({"integrator.rtol": tol, "integrator.atol": tol}).to_dict()
+    )
+
+
+def theta_run_params(wildcards):
+    """A fig.-4 run: the base scene with phase_grid's integrator, phase_grid.periods long."""
+    from filsim.dynamics.phase_grid import base_scene
+
+    scene = base_scene(config["scene"], PHASE_GRID).at_point(
+        config_value(MUBAR_OF, wildcards.mubar, "mubar"),
+        config_value(SIGMA_OF, wildcards.sigma, "sigma"),
+        PHASE_GRID["periods"],
+    )
+    return canonical(scene.to_dict())

@@ -1,15 +1,15 @@
-# Phase of each grid point (with its evidence), the aggregate, and fig. 2A.
+# Fig. 2A over table I's ranges: every grid point run several times with what
+# should not matter changed, each run labelled, the labels gathered with their
+# consensus and tables; and the tolerance study behind the runs' tolerance.
 
 
-rule phases:
-    input:
-        "results/runs/sigma{sigma}/mubar{mubar}.nc",
+rule phase_run:
     output:
-        "results/phases/sigma{sigma}/mubar{mubar}.nc",
+        "results/phase_grid/runs/{variant}/sigma{sigma}/mubar{mubar}.nc",
     log:
-        "results/logs/phases/sigma{sigma}/mubar{mubar}.log",
+        "results/logs/phase_run/{variant}/sigma{sigma}/mubar{mubar}.log",
     benchmark:
-        "results/benchmarks/phases/sigma{sigma}/mubar{mubar}.tsv"
+        "results/benchmarks/phase_run/{variant}/sigma{sigma}/mubar{mubar}.tsv"
     conda:
         "../envs/filsim.yaml"
     threads: 1
@@ -17,28 +17,60 @@ rule phases:
         mem_mb=1000,
         runtime=120,
     params:
-        phases=canonical(config["phases"]),
+        scene=phase_run_params,
     script:
-        "../scripts/phases.py"
+        "../scripts/simulate.py"
 
 
-rule phase_diagram:
+rule phase_label:
     input:
-        expand(
-            "results/phases/sigma{sigma}/mubar{mubar}.nc", sigma=SIGMAS, mubar=MUBARS
-        ),
+        phase_label_input,
     output:
-        "results/phases.nc",
+        labels="results/phase_grid/labels/sigma{sigma}/mubar{mubar}.nc",
+        base="results/phases/sigma{sigma}/mubar{mubar}.nc",
     log:
-        "results/logs/phase_diagram.log",
+        "results/logs/phase_label/sigma{sigma}/mubar{mubar}.log",
     conda:
         "../envs/filsim.yaml"
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=10,
+        runtime=30,
+    params:
+        phases=canonical(
+            config["phases"] | {"lyapunov_periods": PHASE_GRID["lyapunov_periods"]}
+        ),
+        sources=phase_label_sources(),
+        runs=PHASE_RUNS,
     script:
-        "../scripts/phase_diagram.py"
+        "../scripts/phases.py"
+
+
+rule phase_robustness:
+    input:
+        expand(
+            "results/phase_grid/labels/sigma{sigma}/mubar{mubar}.nc",
+            sigma=PHASE_SIGMAS,
+            mubar=PHASE_MUBARS,
+        ),
+    output:
+        nc="results/phases.nc",
+        robustness_csv="results/tables/phase_robustness.csv",
+        robustness_md="results/tables/phase_robustness.md",
+        buckling_csv="results/tables/phase_buckling.csv",
+        buckling_md="results/tables/phase_buckling.md",
+    log:
+        "results/logs/phase_robustness.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    params:
+        variants=PHASE_LABELS,
+    script:
+        "../scripts/phase_robustness.py"
 
 
 rule phase_diagram_figure:
@@ -61,18 +93,47 @@ rule phase_diagram_figure:
         "../scripts/figure.py"
 
 
-rule phase_table:
-    input:
-        "results/phases.nc",
+rule tolerance_run:
     output:
-        "results/tables/phases.csv",
+        "results/phase_grid/tolerance/tol{tol}/sigma{sigma}/mubar{mubar}.nc",
     log:
-        "results/logs/phase_table.log",
+        "results/logs/tolerance_run/tol{tol}/sigma{sigma}/mubar{mubar}.log",
+    benchmark:
+        "results/benchmarks/tolerance_run/tol{tol}/sigma{sigma}/mubar{mubar}.tsv"
     conda:
         "../envs/filsim.yaml"
     threads: 1
     resources:
-        mem_mb=500,
-        runtime=5,
+        mem_mb=1000,
+        runtime=120,
+    params:
+        scene=tolerance_run_params,
     script:
-        "../scripts/phase_table.py"
+        "../scripts/simulate.py"
+
+
+rule tolerance_study:
+    input:
+        [
+            f"results/phase_grid/tolerance/tol{tol}/sigma{sigma}/mubar{mubar}.nc"
+            for tol in TOL_OF
+            for sigma, mubar in TOLERANCE_POINTS
+        ],
+    output:
+        nc="results/phase_grid/tolerance.nc",
+        csv="results/tables/phase_tolerance.csv",
+        md="results/tables/phase_tolerance.md",
+    log:
+        "results/logs/tolerance_study.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        transient=config["phases"]["transient"],
+        theta_target=TOLERANCE_STUDY["theta_target"],
+        phases=canonical(config["phases"]),
+    script:
+        "../scripts/tolerance_study.py"

@@ -154,8 +154,101 @@ properties:
     properties:
       sigma: {type: number, exclusiveMinimum: 0, default: 0.75}
       mubar: {type: number, exclusiveMinimum: 0, default: 3.35e+5}
+  phase_grid:
+    description: >
+      fig. 2A over table I's ranges, every point labelled by several runs
+      (filsim.dynamics.phase_grid, filsim.dynamics.robustness)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      mubar:
+        description: >
+          grid.mubar and log-spaced values filling every gap wider than max_step
+          decades, from start to stop
+        type: object
+        additionalProperties: false
+        default: {start: 1.256e+4, stop: 8.37e+7, max_step: 0.2}
+        properties:
+          start: {type: number, exclusiveMinimum: 0}
+          stop: {type: number, exclusiveMinimum: 0}
+          max_step: {type: number, exclusiveMinimum: 0}
+        required: [start, stop, max_step]
+      sigma:
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0}
+        default: [0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0]
+      periods:
+        description: periods per run (the base run goes long_factor times as far)
+        type: integer
+        minimum: 1
+        default: 600
+      integrator:
+        description: integrator keys laid over scene.integrator for these runs and fig. 4's
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          method: {type: string}
+          rtol: {type: number, exclusiveMinimum: 0}
+          atol: {type: number, exclusiveMinimum: 0}
+      long_factor:
+        description: the long label judges the base run continued to long_factor x periods (1 none)
+        type: integer
+        minimum: 1
+        default: 2
+      lyapunov_periods:
+        description: Lyapunov estimate of the base label (phases.lyapunov_eps), 0 skips it
+        type: integer
+        minimum: 0
+        default: 0
+      variants:
+        description: runs with one thing changed, by name (base and long are reserved)
+        type: object
+        default: {}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          minProperties: 1
+          properties:
+            n_beads: {type: integer, minimum: 3}
+            tol_factor: {type: number, exclusiveMinimum: 0}
+            set:
+              description: dotted scene overrides, e.g. initial.perturbation.noise
+              type: object
+              minProperties: 1
+      tolerance_study:
+        description: labels and orbit Theta between each tolerance and the next (filsim.dynamics.tolerance)
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          tolerances:
+            type: array
+            minItems: 2
+            items: {type: number, exclusiveMinimum: 0}
+            default: [1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8]
+          theta_target:
+            description: largest move of orbit Theta accepted between a tolerance and the next [rad]
+            type: number
+            exclusiveMinimum: 0
+            default: 1.0e-3
+          points:
+            type: array
+            minItems: 1
+            default: [{sigma: 0.75, mubar: 3.35e+5}]
+            items:
+              type: object
+              additionalProperties: false
+              properties:
+                sigma: {type: number, exclusiveMinimum: 0}
+                mubar: {type: number, exclusiveMinimum: 0}
+              required: [sigma, mubar]
   bifurcation:
-    description: the log-spaced mubar range of fig. 4
+    description: >
+      the log-spaced mubar range of fig. 4 and its zoom, run with phase_grid's
+      integrator and periods
     type: object
     default: {}
     additionalProperties: false
@@ -164,13 +257,33 @@ properties:
       mubar:
         type: object
         additionalProperties: false
-        default: {start: 3.35e+4, stop: 3.35e+7, num: 40}
+        default: {start: 3.35e+4, stop: 3.35e+7, num: 400}
         properties:
           start: {type: number, exclusiveMinimum: 0}
           stop: {type: number, exclusiveMinimum: 0}
           num: {type: integer, minimum: 1}
         required: [start, stop, num]
-      keep: {type: integer, minimum: 1, default: 100}
+      zoom:
+        description: a denser range around a window
+        type: object
+        additionalProperties: false
+        default: {start: 3.0e+5, stop: 4.0e+5, num: 200}
+        properties:
+          start: {type: number, exclusiveMinimum: 0}
+          stop: {type: number, exclusiveMinimum: 0}
+          num: {type: integer, minimum: 1}
+        required: [start, stop, num]
+      window:
+        description: the periodic window the zoom locates
+        type: object
+        additionalProperties: false
+        default: {period: 3, near: 3.35e+5}
+        properties:
+          period: {type: integer, minimum: 1}
+          near: {type: number, exclusiveMinimum: 0}
+        required: [period, near]
+      keep: {type: integer, minimum: 1, default: 100, description: period ends drawn per mubar}
+      return_maps: {type: integer, minimum: 1, default: 4, description: complex points of the return-map figure}
   cycles:
     description: periodic orbits of the period map (filsim.orbits.run_files.cycles_run_to_file)
     type: object

@@ -2,7 +2,6 @@
 
 from filsim.io import read_dataset
 from filsim.report.figures import (
-    bifurcation_figure,
     drag_comparison_figure,
     leading_period_figure,
     orbit_figure,
@@ -16,7 +15,6 @@ from filsim.workflow import logged
 
 FIGURES = {
     "phase_diagram": phase_diagram_figure,
-    "bifurcation": bifurcation_figure,
     "setup": setup_sketch_figure,
     "drag_comparison": drag_comparison_figure,
 }

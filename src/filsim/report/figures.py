@@ -212,48 +212,142 @@ def stiffness_figure(ds: xr.Dataset):
 
 
 PHASE_STYLE = {
-    # phase: (marker, colour, label)
-    "straight": ("o", "0.6", "straight"),
-    "buckled": ("s", "tab:blue", "buckled (period 1)"),
-    "periodic": ("^", "tab:green", "periodic (n > 1)"),
+    # phase: (marker, colour, label); the paper's markers (fig. 2A's legend)
+    "straight": ("o", "0.35", "straight"),
+    "buckled": ("v", "tab:blue", "periodic, n = 1 (buckled)"),
+    "periodic": ("h", "tab:olive", "periodic, other n (n written)"),
     "complex": ("*", "tab:red", "complex"),
     "complex_transient": ("D", "tab:orange", "complex transient"),
 }
+# periodic labels with a marker of their own in the paper
+PERIOD_STYLE = {
+    2: ("s", "tab:cyan", "periodic, n = 2"),
+    3: ("<", "tab:purple", "periodic, n = 3"),
+    4: (">", "tab:green", "periodic, n = 4"),
+}
+# the attractor periods' colours in fig. 4 (0: chaos)
+PERIOD_COLOURS = {0: "k", 1: "tab:blue", 2: "tab:cyan", 3: "tab:purple", 4: "tab:green"}
+
+
+def label_style(label: str) -> tuple[str, str, str]:
+    """(marker, colour, legend text) of a phase label (``periodic-3``, ``complex``, ...)."""
+    if label.startswith("periodic-"):
+        period = int(label.split("-", 1)[1])
+        return PERIOD_STYLE.get(period, PHASE_STYLE["periodic"])
+    return PHASE_STYLE[label]
+
+
+def _legend_order(label: str) -> int:
+    order = ["straight", "buckled", "periodic-2", "periodic-3", "periodic-4"]
+    return order.index(label) if label in order else (5 if label.startswith("periodic") else 6)
+
+
+def _log_limits(values, pad: float = 1.25) -> tuple[float, float]:
+    values = np.asarray(values, dtype=float)
+    return float(values.min()) / pad, float(values.max()) * pad
 
 
 def phase_diagram_figure(ds: xr.Dataset):
-    """Fig. 2A: phase of each (mubar, sigma) point, periods written next to periodic ones."""
-    from ..dynamics.phases import PHASES
+    """Fig. 2A: the consensus label of each (mubar, sigma) point with the paper's markers.
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    sig, mub = np.meshgrid(ds["sigma"].values, ds["mubar"].values, indexing="ij")
-    codes = ds["phase_code"].values
-    for code, phase in enumerate(PHASES):
-        mask = codes == code
-        if not mask.any():
-            continue
-        marker, colour, label = PHASE_STYLE[phase]
-        ax.scatter(mub[mask], sig[mask], marker=marker, c=colour, s=60, label=label, zorder=3)
-    periods = ds["period"].values
-    for (i, j), period in np.ndenumerate(periods):
-        if codes[i, j] == PHASES.index("periodic") and period > 1:
-            ax.annotate(f"{int(period)}", (mub[i, j], sig[i, j]), xytext=(4, 4),
-                        textcoords="offset points", fontsize=7)  # fmt: skip
-    invalid = ds["valid"].values == 0
-    if invalid.any():
-        ax.scatter(mub[invalid], sig[invalid], marker="x", c="k", s=80, label="self-crossing")
+    ``ds``: :func:`filsim.dynamics.robustness.robustness_dataset`. A red ring
+    marks a point whose runs disagree, with the number of runs whose label
+    differs from the base run's beside it; a small black x beside a marker a
+    point where a run crossed itself (the marker stays visible).
+    """
+    mub_values, sig_values = ds["mubar"].values, ds["sigma"].values
+    sig, mub = np.meshgrid(sig_values, mub_values, indexing="ij")
+    cons = ds["consensus"].values.astype(str)
+    width = float(np.clip(0.32 * mub_values.size + 3.0, 7.0, 14.0))
+    height = float(np.clip(0.45 * sig_values.size + 1.8, 3.2, 7.0))
+    fig, ax = plt.subplots(figsize=(width, height))
+    disagree = (ds["agree"].values == 0) & (ds["n_runs"].values > 0)
+    if disagree.any():
+        ax.scatter(
+            mub[disagree],
+            sig[disagree],
+            s=230,
+            facecolors="none",
+            edgecolors="crimson",
+            linewidths=1.3,
+            zorder=2,
+            label="runs disagree (number: runs that changed it)",
+        )
+        n_changed = ds["changed"].values.sum(axis=0)
+        for i, j in zip(*np.nonzero(disagree), strict=True):
+            ax.annotate(
+                str(int(n_changed[i, j])),
+                (mub[i, j], sig[i, j]),
+                xytext=(6, -9),
+                textcoords="offset points",
+                fontsize=6,
+                color="crimson",
+            )
+    for label in sorted({c for c in cons.ravel() if c}, key=lambda c: (_legend_order(c), c)):
+        mask = cons == label
+        marker, colour, text = label_style(label)
+        ax.scatter(
+            mub[mask],
+            sig[mask],
+            marker=marker,
+            c=colour,
+            s=55,
+            label=text,
+            zorder=3,
+            edgecolors="k",
+            linewidths=0.3,
+        )
+        if label.startswith("periodic-") and int(label.split("-")[1]) not in PERIOD_STYLE:
+            for i, j in zip(*np.nonzero(mask), strict=True):
+                ax.annotate(
+                    label.split("-")[1],
+                    (mub[i, j], sig[i, j]),
+                    xytext=(5, 4),
+                    textcoords="offset points",
+                    fontsize=7,
+                )
+    crossing = ds["valid"].values == 0
+    if crossing.any():
+        ax.scatter(
+            mub[crossing] * 1.09,
+            sig[crossing] + 0.06 * _step(sig_values),
+            marker="x",
+            c="k",
+            s=14,
+            linewidths=0.8,
+            zorder=4,
+            label="a run crossed itself",
+        )
     ax.set_xscale("log")
+    ax.set_xlim(*_log_limits(mub_values))
+    step = _step(sig_values)
+    ax.set_ylim(float(sig_values.min()) - 0.6 * step, float(sig_values.max()) + 0.6 * step)
+    ax.set_yticks(sig_values)
     ax.set_xlabel(r"$\bar\mu$")
     ax.set_ylabel(r"$\sigma$")
-    ax.set_title("phase diagram (fig. 2A)")
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    ax.grid(True, which="both", alpha=0.3)
+    robust = 100.0 * float(ds.attrs.get("robust_fraction", np.nan))
+    ax.set_title(
+        f"phase diagram (fig. 2A): consensus of {ds.sizes['variant']} runs per point "
+        f"({', '.join(str(v) for v in ds['variant'].values)}); {robust:.0f} % agree",
+        fontsize=9,
+    )
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.grid(True, which="major", alpha=0.3)
     fig.tight_layout()
     return fig
 
 
+def _step(values) -> float:
+    values = np.unique(np.asarray(values, dtype=float))
+    return float(np.min(np.diff(values))) if values.size > 1 else 0.5
+
+
 def theta_map_figure(run: xr.Dataset, transient: int, show: int = 60):
-    """Fig. 3C: Theta_n against n, and the return map Theta_{n+1}(Theta_n) with a cobweb."""
+    """Fig. 3C: Theta_n against n, and the return map Theta_{n+1}(Theta_n) with a cobweb.
+
+    The orbit's points are drawn above the cobweb, so that a settled orbit
+    shows as its points, not only as the cobweb's corners.
+    """
     theta = np.asarray(run["theta"].values)[transient + 1 :]
     fig, (ax_n, ax_map) = plt.subplots(1, 2, figsize=(10, 4.2))
     n = np.arange(theta.size) + transient + 1
@@ -261,15 +355,25 @@ def theta_map_figure(run: xr.Dataset, transient: int, show: int = 60):
     ax_n.set_xlabel("n (period ends)")
     ax_n.set_ylabel(r"$\Theta_n$ [rad]")
     ax_n.set_title(r"$\Theta$ at period ends")
-    ax_map.plot(theta[:-1], theta[1:], ".", ms=4, label=r"$(\Theta_n, \Theta_{n+1})$")
     web_x, web_y = [], []
     for a, b in zip(theta[-show:-1], theta[-show + 1 :], strict=False):
         web_x += [a, a, b]
         web_y += [a, b, b]
-    ax_map.plot(web_x, web_y, "-", lw=0.6, color="tab:red", alpha=0.7, label="cobweb")
+    ax_map.plot(web_x, web_y, "-", lw=0.6, color="tab:red", alpha=0.5, label="cobweb", zorder=2)
+    ax_map.plot(
+        theta[:-1],
+        theta[1:],
+        "o",
+        ms=6,
+        mfc="tab:blue",
+        mec="k",
+        mew=0.6,
+        zorder=3,
+        label=r"$(\Theta_n, \Theta_{n+1})$",
+    )
     lo, hi = float(theta.min()), float(theta.max())
     pad = 0.05 * (hi - lo + 1e-12)
-    ax_map.plot([lo - pad, hi + pad], [lo - pad, hi + pad], "k--", lw=0.8)
+    ax_map.plot([lo - pad, hi + pad], [lo - pad, hi + pad], "k--", lw=0.8, zorder=1)
     ax_map.set_xlabel(r"$\Theta_n$")
     ax_map.set_ylabel(r"$\Theta_{n+1}$")
     ax_map.set_title("return map")
@@ -279,16 +383,169 @@ def theta_map_figure(run: xr.Dataset, transient: int, show: int = 60):
     return fig
 
 
-def bifurcation_figure(ds: xr.Dataset):
-    """Fig. 4: Theta at period ends after the transient, against mubar."""
-    fig, ax = plt.subplots(figsize=(8, 4.2))
-    mub = np.repeat(ds["mubar"].values[:, None], ds.sizes["sample"], axis=1)
-    ax.scatter(mub.ravel(), ds["theta"].values.ravel(), s=2, c="k")
+def _period_colour(period: int) -> str:
+    return PERIOD_COLOURS.get(int(period), "tab:brown")
+
+
+def _bifurcation_scatter(ax, ds: xr.Dataset, size: float, alpha: float) -> None:
+    keep = int(ds.attrs.get("keep", ds.sizes["sample"]))
+    theta = ds["theta"].values[:, -keep:]
+    mub = np.repeat(ds["mubar"].values[:, None], theta.shape[1], axis=1)
+    periods = ds["attractor_period"].values
+    for period in sorted(set(int(p) for p in periods)):
+        rows = periods == period
+        text = "chaos" if period == 0 else f"period {period}"
+        ax.scatter(
+            mub[rows].ravel(),
+            theta[rows].ravel(),
+            s=size,
+            c=_period_colour(period),
+            alpha=alpha,
+            lw=0,
+            rasterized=True,
+            label=text,
+        )
     ax.set_xscale("log")
-    ax.set_xlabel(r"$\bar\mu$")
     ax.set_ylabel(r"$\Theta$ [rad]")
-    ax.set_title(rf"bifurcation diagram, $\sigma$ = {float(ds.attrs['flow.sigma']):g} (fig. 4)")
-    ax.grid(True, which="both", alpha=0.3)
+    ax.grid(True, which="both", alpha=0.25)
+
+
+def bifurcation_figure(
+    ds: xr.Dataset,
+    zoom: xr.Dataset | None = None,
+    phases: xr.Dataset | None = None,
+    window: dict | None = None,
+):
+    """Fig. 4: Theta at period ends after the transient against mubar.
+
+    ``ds``: :func:`filsim.dynamics.bifurcation.bifurcation_dataset`; points
+    coloured by the period each run ends on (black: chaos). ``phases``: the
+    phase grid (:func:`filsim.dynamics.robustness.robustness_dataset`); its
+    consensus at this sigma is drawn along the axis with fig. 2A's markers.
+    ``zoom``: a second, denser range, drawn below with the window's edges
+    (``window``: :func:`filsim.dynamics.bifurcation.window_edges`) shaded.
+    """
+    from ..dynamics.bifurcation import PAPER_PERIODS
+
+    sigma = float(ds.attrs["flow.sigma"])
+    rows = [4.0, 0.45] + ([3.2] if zoom is not None else [])
+    fig = plt.figure(figsize=(11, 3.0 + sum(rows) * 0.9))
+    grid = fig.add_gridspec(len(rows), 1, height_ratios=rows, hspace=0.08 if zoom is None else 0.3)
+    ax = fig.add_subplot(grid[0])
+    _bifurcation_scatter(ax, ds, size=1.5, alpha=0.35)
+    ax.set_xlim(*_log_limits(ds["mubar"].values, 1.1))
+    found = sorted({int(p) for p in ds["attractor_period"].values if p > 0})
+    chaos = int((ds["attractor_period"].values == 0).sum())
+    ax.set_title(
+        rf"bifurcation diagram (fig. 4), $\sigma$ = {sigma:g}, {ds.sizes['mubar']} values of "
+        rf"$\bar\mu$: paper: periods {', '.join(map(str, PAPER_PERIODS))} and chaos; "
+        f"here: periods {', '.join(map(str, found)) or 'none'}, chaos at {chaos} values",
+        fontsize=9,
+    )
+    ax.tick_params(labelbottom=False)
+    handles, labels = ax.get_legend_handles_labels()
+    legend = ax.legend(
+        handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1), markerscale=5
+    )
+    for handle in legend.legend_handles:
+        handle.set_alpha(1.0)
+    strip = fig.add_subplot(grid[1], sharex=ax)
+    strip.set_yticks([])
+    strip.set_ylim(-0.5, 0.5)
+    if phases is not None and sigma in set(float(s) for s in phases["sigma"].values):
+        col = phases.sel(sigma=sigma)
+        for mubar, label, agree in zip(
+            col["mubar"].values,
+            col["consensus"].values.astype(str),
+            col["agree"].values,
+            strict=True,
+        ):
+            if not label:
+                continue
+            marker, colour, _ = label_style(label)
+            strip.scatter(
+                [mubar],
+                [0.0],
+                marker=marker,
+                c=colour,
+                s=40,
+                edgecolors="k",
+                linewidths=0.3,
+                zorder=3,
+            )
+            if not agree:
+                strip.scatter(
+                    [mubar],
+                    [0.0],
+                    s=140,
+                    facecolors="none",
+                    edgecolors="crimson",
+                    linewidths=1.0,
+                    zorder=2,
+                )
+        strip.set_ylabel("fig. 2A", rotation=0, ha="right", va="center", fontsize=8)
+    strip.set_xlabel(r"$\bar\mu$")
+    strip.grid(True, axis="x", which="both", alpha=0.25)
+    if zoom is not None:
+        az = fig.add_subplot(grid[2])
+        _bifurcation_scatter(az, zoom, size=3.0, alpha=0.45)
+        az.set_xlim(*_log_limits(zoom["mubar"].values, 1.02))
+        az.xaxis.set_minor_formatter(NullFormatter())
+        az.set_xlabel(r"$\bar\mu$ (zoom)")
+        title = f"zoom: {zoom.sizes['mubar']} values"
+        if window:
+            for lo, hi in ((window["below"], window["first"]), (window["last"], window["above"])):
+                if np.isfinite(lo) and np.isfinite(hi):
+                    az.axvspan(lo, hi, color="tab:purple", alpha=0.2, lw=0)
+            title += (
+                f"; period-{window['target']} window from {window['first']:.4g} to "
+                f"{window['last']:.4g} (edges shaded: opens between {window['below']:.4g} and "
+                f"{window['first']:.4g}, ends between {window['last']:.4g} and "
+                f"{window['above']:.4g})"
+            )
+        az.set_title(title, fontsize=8)
+        handles, labels = az.get_legend_handles_labels()
+        legend = az.legend(
+            handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1), markerscale=4
+        )
+        for handle in legend.legend_handles:
+            handle.set_alpha(1.0)
+    return fig
+
+
+def theta_return_map_figure(ds: xr.Dataset, count: int = 4, bins: int = 40):
+    """Theta_{n+1} against Theta_n at up to ``count`` complex points of the bifurcation scan.
+
+    Each panel's title gives :func:`filsim.dynamics.bifurcation.explained_fraction`:
+    1 for a one-dimensional map, about 0 for independent values.
+    """
+    from ..dynamics.bifurcation import explained_fraction, return_map_picks
+
+    picks = return_map_picks(ds, count)
+    ncols = max(len(picks), 1)
+    fig, axes = plt.subplots(1, ncols, figsize=(3.4 * ncols, 3.6), squeeze=False)
+    if not picks:
+        axes[0][0].text(0.5, 0.5, "no complex point in the scan", ha="center", va="center")
+    for ax, k in zip(axes[0], picks, strict=False):
+        theta = ds["theta"].values[k]
+        theta = theta[np.isfinite(theta)]
+        share = explained_fraction(theta, bins)
+        ax.plot(theta[:-1], theta[1:], ".", ms=2.5, alpha=0.6, color="k")
+        lo, hi = float(theta.min()), float(theta.max())
+        ax.plot([lo, hi], [lo, hi], "--", color="0.5", lw=0.8)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(r"$\Theta_n$")
+        ax.set_title(
+            rf"$\bar\mu$ = {float(ds['mubar'].values[k]):.3g}: {theta.size} period ends" + "\n"
+            rf"explained by $\Theta_n$: {share:.2f}",
+            fontsize=8,
+        )
+    axes[0][0].set_ylabel(r"$\Theta_{n+1}$")
+    fig.suptitle(
+        rf"$\Theta$ return map in the chaotic regime, $\sigma$ = {float(ds.attrs['flow.sigma']):g}"
+        " (a one-dimensional map would be a curve)",
+        fontsize=9,
+    )
     fig.tight_layout()
     return fig
 

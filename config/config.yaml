@@ -134,13 +134,15 @@ bench:
 
 # Mixing of passive tracers (paper III.C, fig. 5; `filsim tracers`; results/tracers/mixing.nc).
 # The scene is the base scene above with this mubar and sigma (the complex phase).
+# Rule tracers does the advection (results/tracers/mixing_run.nc), rule tracers_statistics
+# the statistics: the keys from n_groups on change the statistics only.
 tracers:
   mubar: 6.7e+7           # elasto-viscous number (write 6.7e+7: YAML reads 6.7e7 as text)
   sigma: 0.75             # omega / S
   initial: null           # run file whose last state starts the spin-up (null: the scene's shape)
   spin_up_periods: 50     # periods of the filament alone before the tracers are seeded (its
                           # length: docs/mixing.md, "The spin-up")
-  periods: 128            # periods of tracer advection (P); stroboscopic samples at t = jT
+  periods: 1024           # periods of tracer advection (P); stroboscopic samples at t = jT
   n_rings: 16             # concentric rings of tracers about the filament midpoint
   per_ring: 64            # tracers per ring (16 x 64 = 1024 tracers)
   r_min: 0.01             # smallest ring radius [length]
@@ -148,13 +150,29 @@ tracers:
   offset: 0.02            # ring plane above the filament's plane, z = offset [length]
   rtol: 1.0e-6            # tracer relative tolerance (Dormand-Prince 5(4); filament: scene's)
   atol: 1.0e-8            # tracer absolute tolerance [length]
-  norm: max               # tracer error norm: max over tracers of each tracer's RMS, or rms
-  msd_q_min: null         # MSD slope fitted over q_min..q_max (null: P // 4 .. P)
-  msd_q_max: null
-  n_boot: 200             # bootstrap resamples of the tracers for the slope's standard error
-  tail_fraction: 0.1      # fraction of |dX_c| samples in the fitted CCDF tail
-  seed: 0                 # seed of the bootstrap
-  snapshot_period: 8      # fig. 5B shows the tracers at t = snapshot_period T
+  norm: max               # every tracer's error within tolerance (max), or the RMS over tracers
+  controller: predictive  # step-size proposal: predictive (Gustafsson) or standard
+  substep_fraction: 0.01  # up to 1 % of the tracers per step (those over tolerance) are re-run
+                          # with their own steps instead of shrinking every tracer's step
+  lyapunov: true          # the period map's tangent along the window (the filament's state)
+  seed: 0                 # seed of the tangent's first direction and of the bootstrap
+  n_groups: 8             # interleaved tracer groups x
+  n_blocks: 4             # consecutive time blocks: the cells behind every interval
+  confidence: 0.95        # of the intervals
+  tail_k_min: 100         # smallest tail tried when choosing a tail fit's x_min
+  gof_samples: 50         # bootstrap samples of the tail fits' goodness of fit (0: none)
+  state_block_periods: 32 # periods per block of the filament's state (curvature, Lyapunov)
+  snapshot_periods: [8, 128]  # fig. 5: the tracers at t = 0 and these multiples of T
+  bench:                  # rule tracers_bench: steps and cost per controller and thread count
+    periods: 2            # periods per case, all from one state (after warm_periods)
+    warm_periods: 2
+    velocity_repeats: 20  # repeated evaluations of one state, serial and threaded
+    cases:
+      - {controller: standard, substep_fraction: 0.0, threads: 1}
+      - {controller: predictive, substep_fraction: 0.0, threads: 1}
+      - {controller: standard, substep_fraction: 0.01, threads: 1}
+      - {controller: predictive, substep_fraction: 0.01, threads: 1}
+      - {controller: predictive, substep_fraction: 0.01, threads: 2}
 
 # Periodic orbits of the period map (table II, figs. 2B and 3A-B; filsim.cycles).
 cycles:

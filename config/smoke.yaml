@@ -86,8 +86,16 @@ tracers:
   periods: 3
   n_rings: 2
   per_ring: 8
-  n_boot: 20
-  snapshot_period: 2
+  n_groups: 4
+  n_blocks: 1
+  tail_k_min: 5
+  gof_samples: 5
+  state_block_periods: 1
+  snapshot_periods: [1, 2]
+  bench:
+    periods: 1
+    warm_periods: 0
+    velocity_repeats: 2
 
 cycles:
   search:

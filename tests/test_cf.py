@@ -12,7 +12,6 @@ from cf_checks import assert_cf_attributes, checker_messages
 
 from filsim.dynamics.phases import classify, phase_dataset
 from filsim.io import read_dataset, run_to_dataset, scene_attrs, write_dataset
-from filsim.mixing import run_mixing
 from filsim.orbits.continuation import Continuation, continuation_dataset
 from filsim.orbits.search import cycles_dataset
 from filsim.orbits.shooting import CycleResult
@@ -112,17 +111,31 @@ def test_continuation_file(scene, rng, tmp_path, ends):
     _no_errors(_written(ds, tmp_path, "continuation.nc"))
 
 
-def test_tracers_file(tmp_path):
+def test_tracers_files(tmp_path):
+    from filsim.mixing.bench import bench_spec, run_bench
+    from filsim.mixing.study import analyse_mixing, run_tracers
+
     scene = {
         "filament": {"n_beads": N, "bead_diameter": 0.005},
         "initial": {"perturbation": {"amplitude": 1.0e-3}},
         "integrator": {"rtol": 1.0e-5, "atol": 1.0e-5},
     }
     spec = {"mubar": 6.7e7, "sigma": 0.75, "spin_up_periods": 1, "periods": 2}
-    spec.update(n_rings=1, per_ring=4, n_boot=0, msd_q_min=None)
-    ds = run_mixing(scene, spec)
-    assert "tracers.msd_q_min" not in ds.attrs  # None is left out
-    _no_errors(_written(ds, tmp_path, "mixing.nc"))
+    spec.update(n_rings=1, per_ring=4, n_groups=2, n_blocks=1, tail_k_min=2, gof_samples=2)
+    run = run_tracers(scene, spec)
+    assert "tracers.initial" not in run.attrs  # None is left out
+    _no_errors(_written(run, tmp_path, "mixing_run.nc"))
+    _no_errors(_written(analyse_mixing(run, spec), tmp_path, "mixing.nc"))
+    cases = [{"controller": "standard"}]
+    bench = run_bench(
+        scene,
+        bench_spec(
+            dict(
+                spec, bench={"periods": 1, "warm_periods": 0, "velocity_repeats": 1, "cases": cases}
+            )
+        ),
+    )
+    _no_errors(_written(bench, tmp_path, "tracers_bench.nc"))
 
 
 def test_bench_file(scene, tmp_path):

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 
 from filsim.initial import initial_positions
 from filsim.integrate import METHODS, N_COUNTERS
-from filsim.mixing import advection, statistics, velocity
+from filsim.mixing import advection, statistics, tails, velocity
 from filsim.model.forces import elastic_forces
 from filsim.model.rhs import rhs
 from filsim.scene import Scene
@@ -354,6 +354,84 @@ def test_advect_counts_close_encounters():
     assert res.close_encounters[1] == 0
 
 
+def test_control_error_ranks_and_norms():
+    errors = np.array([0.1, 3.0, 0.5, 7.0, 0.2])
+    assert advection.control_error(errors) == 7.0
+    assert advection.control_error(errors, n_allowed=1) == 3.0
+    assert advection.control_error(errors, n_allowed=2) == 0.5
+    assert advection.control_error(errors, n_allowed=99) == 0.1
+    assert advection.control_error(errors, "rms") == pytest.approx(np.sqrt(np.mean(errors**2)))
+    assert advection.control_error(np.array([0.1, np.nan])) == math.inf
+    assert advection.control_error(np.empty(0)) == 0.0
+
+
+def _close_and_far(scene, fil0):
+    """64 tracers well away from the filament and one inside bead 1, near its surface."""
+    centre = advection.filament_midpoint(fil0)
+    far, _ = advection.seed_rings(centre, 4, 16, 0.01, 0.03, 0.01)
+    close = np.array([[fil0[1, 0], fil0[1, 1], 0.2 * DIAMETER]])
+    return far, close
+
+
+def test_substepping_keeps_one_close_tracer_from_setting_everyones_step():
+    scene = small_scene()
+    fil0 = initial_positions(scene)
+    far, close = _close_and_far(scene, fil0)
+    t1 = 0.5 * scene.derived().period
+    tol = dict(rtol=1e-9, atol=1e-11, filament_rtol=1e-12, filament_atol=1e-15)
+
+    def run(points, fraction=0.0):
+        return advection.advect(scene, fil0, points, 0.0, t1, substep_fraction=fraction, **tol)
+
+    alone_far = run(far).counters
+    alone_close = run(close).counters
+    # the close tracer alone needs far more steps than the others (else the test says nothing)
+    assert alone_close["n_steps"] > 1.6 * alone_far["n_steps"]
+    both = np.vstack([far, close])
+    plain = run(both).counters
+    sub = run(both, 0.02).counters  # floor(0.02 * 65) = 1 tracer may be sub-stepped
+    # without sub-stepping the one close tracer sets the step of all 65
+    assert plain["n_steps"] >= 0.9 * alone_close["n_steps"]
+    assert plain["n_substeps"] == 0
+    # with it, all 65 step like the far ones and the close one takes its own steps
+    assert sub["n_steps"] <= 1.1 * alone_far["n_steps"]
+    assert sub["n_rejected"] <= alone_far["n_rejected"] + 2
+    assert sub["n_substeps"] >= 0.8 * alone_close["n_steps"]
+    assert sub["n_substepped"] > 0
+    assert sub["n_pairs"] < 0.5 * plain["n_pairs"]
+
+
+@pytest.mark.parametrize("fraction", [0.0, 0.02])
+def test_advect_error_follows_the_tolerance_with_and_without_substeps(fraction):
+    scene = small_scene()
+    fil0 = initial_positions(scene)
+    far, close = _close_and_far(scene, fil0)
+    points = np.vstack([far, close])
+    t1 = 0.5 * scene.derived().period
+    fil_tol = dict(filament_rtol=1e-12, filament_atol=1e-15)
+    ref = advection.advect(scene, fil0, points, 0.0, t1, rtol=1e-13, atol=1e-16, **fil_tol)
+    errors = {}
+    for rtol in (1e-6, 1e-8):
+        atol = 1e-2 * rtol
+        res = advection.advect(
+            scene, fil0, points, 0.0, t1, rtol=rtol, atol=atol, substep_fraction=fraction,
+            **fil_tol,
+        )  # fmt: skip
+        if fraction:
+            assert res.counters["n_substepped"] > 0
+        dist = np.linalg.norm(res.tracer_positions[-1] - ref.tracer_positions[-1], axis=1)
+        errors[rtol] = (dist[:-1].max(), dist[-1])
+        # the far tracers' field is smooth: each step's error is within sqrt(3) (atol + rtol |X|)
+        # (an RMS over 3 components), and over half a period errors add up with little growth
+        bound = math.sqrt(3) * res.counters["n_steps"] * (atol + rtol * np.abs(far).max())
+        assert errors[rtol][0] < bound
+    # tolerance proportionality (order 5 with a 4th-order estimate: about 100^(4/5) to 100),
+    # for the far tracers and for the close one alike, which crosses the bead surface, where
+    # the velocity gradient jumps and the embedded estimate under-reads the error
+    for k in range(2):
+        assert errors[1e-6][k] / errors[1e-8][k] > 20
+
+
 def test_advect_rejects_bad_input():
     scene = small_scene()
     fil0 = initial_positions(scene)
@@ -365,6 +443,12 @@ def test_advect_rejects_bad_input():
         advection.advect(scene, fil0, np.zeros((3, 3)), 0.0, 1.0, sample_times=[0.5, 2.0])
     with pytest.raises(ValueError, match="norm"):
         advection.advect(scene, fil0, np.zeros((3, 3)), 0.0, 1.0, norm="l1")
+    with pytest.raises(ValueError, match="controller"):
+        advection.advect(scene, fil0, np.zeros((3, 3)), 0.0, 1.0, controller="pid")
+    with pytest.raises(ValueError, match="substep_fraction"):
+        advection.advect(scene, fil0, np.zeros((3, 3)), 0.0, 1.0, substep_fraction=1.0)
+    with pytest.raises(ValueError, match="substep_fraction"):
+        advection.advect(scene, fil0, np.zeros((3, 3)), 0.0, 1.0, norm="rms", substep_fraction=0.1)
 
 
 # --------------------------------------------------------------------------
@@ -415,10 +499,12 @@ def test_displacements_and_net_displacement():
 def test_msd_slope_random_walk_is_one():
     rng = np.random.default_rng(1)
     dx = rng.normal(scale=0.01, size=(200, 2000, 3))
-    fit = statistics.msd_slope(statistics.net_displacements(dx), 20, 200, n_boot=50, seed=2)
+    rho = statistics.net_displacements(dx)
+    fit = statistics.msd_slope(rho, 20, 200)
     assert fit.n_points == 181
-    assert abs(fit.slope - 1.0) < 4 * fit.boot_stderr
     assert abs(fit.slope - 1.0) < 0.05
+    blocks = statistics.msd_slope_blocks(rho, n_groups=8, n_blocks=1)
+    assert blocks.estimate.ci_low < 1.0 < blocks.estimate.ci_high
 
 
 def test_msd_slope_ballistic_is_two():
@@ -443,7 +529,7 @@ def test_loglog_fit_and_its_standard_error():
 
 
 def test_ccdf_values():
-    x, p = statistics.component_ccdf(np.array([[[3.0, 0, 0]], [[-1.0, 0, 0]], [[2.0, 0, 0]]]), 0)
+    x, p = tails.component_ccdf(np.array([[[3.0, 0, 0]], [[-1.0, 0, 0]], [[2.0, 0, 0]]]), 0)
     np.testing.assert_array_equal(x, [1.0, 2.0, 3.0])
     np.testing.assert_allclose(p, [1.0, 2 / 3, 1 / 3])
 
@@ -452,12 +538,12 @@ def test_exponential_tail_rate_is_recovered():
     rng = np.random.default_rng(4)
     rate = 2.5
     samples = rng.laplace(scale=1 / rate, size=50_000)  # |X| ~ Exp(rate)
-    fit = statistics.fit_exponential_tail(samples, tail_fraction=0.1)
+    fit = tails.fit_exponential_tail(samples, tail_fraction=0.1)
     assert fit.kind == "exponential" and fit.n_tail == 5000
     assert abs(fit.parameter - rate) < 3 * fit.stderr
     assert fit.stderr == pytest.approx(rate / math.sqrt(5000), rel=0.05)
     # a Pareto tail is not mistaken for this rate
-    heavy = statistics.fit_exponential_tail(rng.pareto(3.0, 50_000) + 1.0, tail_fraction=0.1)
+    heavy = tails.fit_exponential_tail(rng.pareto(3.0, 50_000) + 1.0, tail_fraction=0.1)
     assert abs(heavy.parameter - rate) > 10 * heavy.stderr
 
 
@@ -466,19 +552,19 @@ def test_power_law_tail_exponent_is_recovered():
     alpha = 3.0
     signs = rng.choice([-1.0, 1.0], size=40_000)
     samples = signs * (rng.pareto(alpha, size=40_000) + 1.0)  # P(|X| > x) = x^-3, x >= 1
-    fit = statistics.fit_power_law_tail(samples, tail_fraction=0.1)
+    fit = tails.fit_power_law_tail(samples, tail_fraction=0.1)
     assert fit.kind == "power_law" and fit.n_tail == 4000
     assert abs(fit.parameter - alpha) < 3 * fit.stderr
-    fixed = statistics.fit_power_law_tail(samples, threshold=2.0)
+    fixed = tails.fit_power_law_tail(samples, threshold=2.0)
     assert abs(fixed.parameter - alpha) < 3 * fixed.stderr
     # a single Hill estimate cannot tell the tails apart (for a Laplace sample
     # at this threshold it is ~3 by coincidence), but its drift with the
     # threshold can: stable for a power law, growing for an exponential tail
-    deep = statistics.fit_power_law_tail(samples, tail_fraction=0.01)
+    deep = tails.fit_power_law_tail(samples, tail_fraction=0.01)
     assert abs(deep.parameter - fit.parameter) < 3 * math.hypot(deep.stderr, fit.stderr)
     light = rng.laplace(size=40_000)
-    shallow_l = statistics.fit_power_law_tail(light, tail_fraction=0.1)
-    deep_l = statistics.fit_power_law_tail(light, tail_fraction=0.01)
+    shallow_l = tails.fit_power_law_tail(light, tail_fraction=0.1)
+    deep_l = tails.fit_power_law_tail(light, tail_fraction=0.01)
     assert deep_l.parameter - shallow_l.parameter > 5 * math.hypot(deep_l.stderr, shallow_l.stderr)
 
 
@@ -493,7 +579,8 @@ def test_displacement_tail_fits_per_component():
         ],
         axis=-1,
     ).reshape(100, 300, 3)
-    fits = statistics.displacement_tail_fits(dx)
-    for c in "xy":
-        assert abs(fits[c]["power_law"].parameter - 3.0) < 3 * fits[c]["power_law"].stderr
-    assert abs(fits["z"]["exponential"].parameter - 2.0) < 3 * fits["z"]["exponential"].stderr
+    for c in range(2):
+        fit = tails.fit_tail("power_law", dx[..., c])
+        assert fit.ci[0] < 3.0 < fit.ci[1]
+    fit = tails.fit_tail("exponential", dx[..., 2])
+    assert fit.ci[0] < 2.0 < fit.ci[1]

@@ -259,7 +259,8 @@ def _add_tracers(sub) -> None:
     p.add_argument(
         "--figure-prefix",
         metavar="PREFIX",
-        help="also draw PREFIXtracers.png (fig. 5A,B), PREFIXmsd.png (5C), PREFIXcpdf.png",
+        help="also draw PREFIXtracers.png (fig. 5A,B), PREFIXmsd.png (5C), PREFIXcpdf.png, "
+        "PREFIXstate.png (the filament's state)",
     )
     p.add_argument(
         "--threads",
@@ -277,7 +278,13 @@ def _cmd_tracers(args) -> int:
 
     from .io import write_dataset, write_partial
     from .mixing.study import MixingError, run_mixing
-    from .report.figures import cpdf_figure, msd_figure, save_figure, tracer_snapshot_figure
+    from .report.figures import (
+        cpdf_figure,
+        msd_figure,
+        save_figure,
+        tracer_snapshot_figure,
+        window_state_figure,
+    )
 
     spec_path = Path(args.spec)
     if not spec_path.is_file():
@@ -298,10 +305,10 @@ def _cmd_tracers(args) -> int:
     write_dataset(ds, args.output)
     if args.figure_prefix:
         prefix = args.figure_prefix
-        snapshot = int(ds.attrs.get("tracers.snapshot_period", 8))
-        save_figure(tracer_snapshot_figure(ds, snapshot), f"{prefix}tracers.png")
+        save_figure(tracer_snapshot_figure(ds), f"{prefix}tracers.png")
         save_figure(msd_figure(ds), f"{prefix}msd.png")
         save_figure(cpdf_figure(ds), f"{prefix}cpdf.png")
+        save_figure(window_state_figure(ds), f"{prefix}state.png")
     if not args.quiet:
         print(f"filsim: wrote {args.output}", file=sys.stderr)
     return 0

@@ -165,9 +165,15 @@ def get_final_output():
     )
     tracers = expand(
         "results/figures/{name}.{ext}",
-        name=["fig5ab_tracers", "fig5c_msd", "fig5_cpdf"],
+        name=[
+            "fig5ab_tracers",
+            "fig5c_msd",
+            "fig5_cpdf",
+            "fig5_window_state",
+            "tracers_bench",
+        ],
         ext=["png", "pdf"],
-    )
+    ) + ["results/tables/mixing_summary.csv", "results/tables/mixing_summary.md"]
     comparison = ["results/tables/table2_vs_paper.csv"]
     phase_tables = expand(
         "results/tables/{name}.{ext}",
@@ -312,6 +318,16 @@ publish_table(
     "map",
     "Table II: our cycles against the paper's",
     "table2_vs_paper.rst",
+)
+
+publish_table(
+    "mixing_summary",
+    "results/tables/mixing_summary.csv",
+    "Mixing: the MSD slope, the tails and the window's state beside the paper's claims",
+    "mixing",
+    "Mixing summary",
+    "mixing_summary.rst",
+    md="results/tables/mixing_summary.md",
 )
 
 

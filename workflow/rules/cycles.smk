@@ -72,11 +72,7 @@ rule table2_classes_figure:
     input:
         "results/tables/table2_entries.csv",
     output:
-        png=report(
-            "results/figures/table2_classes.png",
-            caption="../report/table2_classes.rst",
-            category="periodic orbits",
-        ),
+        png="results/figures/table2_classes.png",
         pdf="results/figures/table2_classes.pdf",
     log:
         "results/logs/table2_classes_figure.log",
@@ -187,11 +183,7 @@ if config["cycles"].get("branches"):
                 else []
             ),
         output:
-            png=report(
-                "results/figures/branches/sigma{sigma}.png",
-                caption="../report/branches.rst",
-                category="periodic orbits",
-            ),
+            png="results/figures/branches/sigma{sigma}.png",
             pdf="results/figures/branches/sigma{sigma}.pdf",
         log:
             "results/logs/branch_figure/sigma{sigma}.log",

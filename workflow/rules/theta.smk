@@ -123,11 +123,7 @@ rule theta_return_map_figure:
     input:
         f"results/theta/sigma{BIFURCATION_SIGMA}.nc",
     output:
-        png=report(
-            "results/figures/fig4_theta_return_maps.png",
-            caption="../report/fig4_return_maps.rst",
-            category="paper figures",
-        ),
+        png="results/figures/fig4_theta_return_maps.png",
         pdf="results/figures/fig4_theta_return_maps.pdf",
     log:
         "results/logs/theta_return_map_figure.log",

@@ -498,7 +498,7 @@ properties:
         type: [string, "null"]
         default: null
       spin_up_periods: {type: integer, minimum: 0, default: 50}
-      periods: {type: integer, minimum: 1, default: 128}
+      periods: {type: integer, minimum: 1, default: 1024}
       n_rings: {type: integer, minimum: 1, default: 16}
       per_ring: {type: integer, minimum: 1, default: 64}
       r_min: {type: number, minimum: 0, default: 0.01}
@@ -507,12 +507,37 @@ properties:
       rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-6}
       atol: {type: number, exclusiveMinimum: 0, default: 1.0e-8}
       norm: {enum: [max, rms], default: max}
-      msd_q_min: {type: [integer, "null"], minimum: 1, default: null}
-      msd_q_max: {type: [integer, "null"], minimum: 2, default: null}
-      n_boot: {type: integer, minimum: 0, default: 200}
-      tail_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
+      controller: {enum: [predictive, standard], default: predictive}
+      substep_fraction: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.01}
+      lyapunov: {type: boolean, default: true}
       seed: {type: integer, minimum: 0, default: 0}
-      snapshot_period: {type: integer, minimum: 0, default: 8}
+      n_groups: {type: integer, minimum: 1, default: 8}
+      n_blocks: {type: integer, minimum: 1, default: 4}
+      confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95}
+      tail_k_min: {type: integer, minimum: 2, default: 100}
+      gof_samples: {type: integer, minimum: 0, default: 50}
+      state_block_periods: {type: integer, minimum: 1, default: 32}
+      snapshot_periods:
+        type: array
+        items: {type: integer, minimum: 0}
+        default: [8, 128]
+      bench:
+        description: rule tracers_bench (filsim.mixing.bench; keys left out take its defaults)
+        type: object
+        additionalProperties: false
+        properties:
+          periods: {type: integer, minimum: 1, default: 2}
+          warm_periods: {type: integer, minimum: 0, default: 2}
+          velocity_repeats: {type: integer, minimum: 1, default: 20}
+          cases:
+            type: array
+            items:
+              type: object
+              additionalProperties: false
+              properties:
+                controller: {enum: [predictive, standard]}
+                substep_fraction: {type: number, minimum: 0, exclusiveMaximum: 1}
+                threads: {type: integer, minimum: 1}
   publish:
     description: >
       the snapshot of small results tables that rule publish writes (CSV and

@@ -26,25 +26,58 @@ spring modes). The scheme is therefore a partitioned one:
 
 Order and error: order 5 in the tracer step given the filament; the filament
 contributes its own global error (its rtol/atol, position units) times the
-sensitivity of the tracer velocity to the bead positions. The tracer error
-norm is, by default, the maximum over tracers of each tracer's 3-component
-RMS scaled error (``atol + rtol |X|``), so a single tracer passing close to a
-bead is not averaged away by the others (``norm="rms"`` gives the usual
-mixed RMS over all tracer coordinates). In the paper's complex phase the
-filament's own trajectory is sensitive: at sigma = 0.75, mubar = 6.7e7 a
-buckling event within one period amplifies filament differences of 1e-9 to
-1e-2, and the tracers follow, so single trajectories agree across filament
-tolerances only up to such events; compare statistics, not trajectories.
+sensitivity of the tracer velocity to the bead positions. In the paper's
+complex phase the filament's own trajectory is sensitive: at sigma = 0.75,
+mubar = 6.7e7 a buckling event within one period amplifies filament
+differences of 1e-9 to 1e-2, and the tracers follow, so single trajectories
+agree across filament tolerances only up to such events; compare
+statistics, not trajectories.
+
+Step control
+------------
+Each tracer ``m`` has its own scaled error ``e_m``: the RMS over its three
+components of ``err / (atol + rtol max(|X|, |X_new|))``. With ``norm='max'``
+(the default) a step is good for a tracer when ``e_m <= 1``, so a single
+tracer passing close to a bead is not averaged away by the others
+(``norm='rms'`` accepts on the RMS over all tracers instead, which lets
+single tracers exceed the tolerance).
+
+Taking ``max_m e_m`` as the controller's input lets one tracer set the step
+of all of them. At the paper's point (N = 256, 1024 tracers) the largest
+error of a step is typically 3-100 times the median one, set by the one to
+few tracers nearest the filament, and it jumps from step to step as
+tracers pass beads and the filament buckles; the elementary controller then
+rejected 30-45 % of all steps. So with ``substep_fraction = f > 0`` the
+step of all tracers is controlled by ``e_ctrl``, the error of the tracer
+ranked ``floor(f n) + 1`` from the top (``f = 0`` is the maximum), and after
+a step with ``e_ctrl <= 1`` the at most ``floor(f n)`` tracers with
+``e_m > 1`` are integrated again over that step alone (*sub-stepping*):
+with their own adaptive steps under the maximum norm, the filament
+re-advanced through their stage times from its state at the start of the
+step. Every tracer's local error per step is still within the tolerance;
+what changes is that a close encounter costs one tracer's work, not
+everyone's. The sub-stepped tracers see a filament re-integrated with a
+different step sequence, which agrees with the main one to the filament's
+tolerance; at the step's end they rejoin the main filament (their next
+first stage is re-evaluated with it).
+
+The step-size proposal (``controller``) is ``'predictive'`` by default:
+after an accepted step the smaller of the elementary proposal
+``0.9 e^(-1/5)`` and Gustafsson's predictive one, which uses the error
+ratio of the last two accepted steps, and no growth right after a
+rejection (:func:`filsim.integrate._common.accepted_step_factor`, as in the
+filament integrators); ``'standard'`` is the elementary proposal alone.
 
 Cost per accepted tracer step: 6 velocity evaluations (``n_tracers x N``
 pair interactions each, the dominant cost for the paper's 1024 x 256) and 5
 ``advance`` calls for the filament (each at least one stiff step, restarting
-from the step-size proposal of the previous call). A fully coupled
-Rosenbrock method on the combined system was not chosen: it would need the
-dense ``3 n_tracers x dim N`` block ``d U / d R_i`` (forces' Jacobian times
-``G``, plus ``dG/dR``) and a linear solve with it at every stage, to treat
-implicitly a tracer block that is not stiff; and its error control would mix
-bead and tracer tolerances.
+from the step-size proposal of the previous call); a sub-step costs 6
+evaluations of the few tracers it carries and 5 more ``advance`` calls. A
+fully coupled Rosenbrock method on the combined system was not chosen: it
+would need the dense ``3 n_tracers x dim N`` block ``d U / d R_i`` (forces'
+Jacobian times ``G``, plus ``dG/dR``) and a linear solve with it at every
+stage, to treat implicitly a tracer block that is not stiff; and its error
+control would mix bead and tracer tolerances.
 
 Seeding
 -------
@@ -64,12 +97,14 @@ from numba import njit
 
 from ..integrate import COUNTER_NAMES, N_COUNTERS, STATUS_MESSAGES, STATUS_OK, get_method
 from ..integrate._common import (
-    FAC_MAX,
+    ERR_FLOOR,
     FAC_MIN,
     SAFETY,
     STATUS_MAX_STEPS,
     STATUS_STEP_COLLAPSE,
+    accepted_step_factor,
     min_step,
+    step_factor,
 )
 from ..scene import Scene
 from .velocity import _as_points, _Field, _filament_flat
@@ -107,7 +142,21 @@ DP_ERROR = DP_WEIGHTS_5 - DP_WEIGHTS_4
 DP_ORDER = 5
 DP_EXPONENT = 1.0 / DP_ORDER
 
-TRACER_COUNTER_NAMES = ("n_steps", "n_rejected", "n_velocity", "n_pairs")
+CONTROLLERS = ("predictive", "standard")
+NORMS = ("max", "rms")
+
+# n_steps/n_rejected: steps of all tracers; n_substeps/n_subrejected: the steps of the
+# sub-stepped tracers; n_substepped: (tracer, step) pairs sub-stepped; n_velocity: velocity
+# evaluations (any number of tracers); n_pairs: tracer-bead pairs evaluated (all of them).
+TRACER_COUNTER_NAMES = (
+    "n_steps",
+    "n_rejected",
+    "n_substeps",
+    "n_subrejected",
+    "n_substepped",
+    "n_velocity",
+    "n_pairs",
+)
 
 
 @njit(cache=True)
@@ -122,14 +171,9 @@ def _stage_state(y, h, k, coeffs, n_prev, out):
 
 
 @njit(cache=True)
-def _tracer_error(y, y_new, h, k, weights, rtol, atol, use_max):
-    """Scaled norm of ``h * sum_j weights[j] k[j]`` (the embedded error estimate).
-
-    Per tracer: RMS over the 3 components of ``err / (atol + rtol max(|y|, |y_new|))``;
-    then the maximum over tracers (``use_max``) or the RMS over tracers.
-    """
-    worst = 0.0
-    acc_all = 0.0
+def _tracer_errors(y, y_new, h, k, weights, rtol, atol, out):
+    """Per tracer (n,): RMS over the 3 components of ``h sum_j weights[j] k[j]`` scaled by
+    ``atol + rtol max(|y|, |y_new|)`` (the embedded error estimate, dimensionless)."""
     for m in range(y.shape[0]):
         acc = 0.0
         for c in range(3):
@@ -140,13 +184,27 @@ def _tracer_error(y, y_new, h, k, weights, rtol, atol, use_max):
             scale = atol + rtol * max(abs(y[m, c]), abs(y_new[m, c]))
             e /= scale
             acc += e * e
-        acc /= 3.0
-        acc_all += acc
-        if acc > worst:
-            worst = acc
-    if use_max:
-        return np.sqrt(worst)
-    return np.sqrt(acc_all / max(y.shape[0], 1))
+        out[m] = np.sqrt(acc / 3.0)
+
+
+def control_error(errors: np.ndarray, norm: str = "max", n_allowed: int = 0) -> float:
+    """The error the step controller sees, from per-tracer errors (n,).
+
+    ``norm='rms'``: the RMS over tracers. ``norm='max'``: the largest error
+    once the ``n_allowed`` largest are set aside (the ``n_allowed + 1``-th
+    largest; ``n_allowed = 0`` is the maximum). Non-finite errors give inf.
+    """
+    e = np.asarray(errors, dtype=float)
+    if e.size == 0:
+        return 0.0
+    if not np.all(np.isfinite(e)):
+        return math.inf
+    if norm == "rms":
+        return float(np.sqrt(np.mean(e * e)))
+    rank = e.size - 1 - min(int(n_allowed), e.size - 1)
+    if rank == e.size - 1:
+        return float(e.max())
+    return float(np.partition(e, rank)[rank])
 
 
 class AdvectionError(RuntimeError):
@@ -165,8 +223,9 @@ class AdvectionResult:
     filament_positions: (S, N, dim) [length]. close_encounters: (n,) int64,
     per tracer, the number of tracer-bead pairs with R < d/2 met in the
     velocity evaluations of accepted steps. counters: tracer work
-    (``TRACER_COUNTER_NAMES``, ``n_velocity`` and ``n_pairs`` include rejected
-    steps) and the filament integrator's counters prefixed ``filament_``.
+    (``TRACER_COUNTER_NAMES``; ``n_velocity`` and ``n_pairs`` include rejected
+    steps and sub-steps) and the filament integrator's counters prefixed
+    ``filament_`` (sub-steps included).
     """
 
     scene: Scene
@@ -190,6 +249,191 @@ def strobe_times(scene: Scene, periods: int, t0: float = 0.0) -> np.ndarray:
     return float(t0) + scene.derived().period * np.arange(int(periods) + 1)
 
 
+class _Filament:
+    """The filament's integrator with its tolerances and counters (``advance`` to a time)."""
+
+    def __init__(self, scene: Scene, rtol: float, atol: float):
+        self.method = get_method(scene.integrator.method)
+        self.rtol = float(rtol)
+        self.atol = float(atol)
+        self.fparams, self.iparams = scene.packed()
+        self.max_steps = scene.integrator.max_steps
+        self.counters = np.zeros(N_COUNTERS, dtype=np.int64)
+
+    def advance(self, y, t0, t1, h):
+        """``advance`` ``y`` in place to ``t1``; returns ``(status, h_next, t_reached)``.
+
+        The integrators' step loop can stop a few ulps short of ``t1`` (when
+        ``t + h`` rounds below ``t1``) and then report a step-size collapse
+        for the remaining ``~1e-18``. Over the short sub-intervals between
+        tracer stage times this happens often; the state is then at ``t1``
+        to round-off, so it is accepted, keeping the step proposal from
+        before the call.
+        """
+        status, h_next, t_got = self.method.advance(
+            y, t0, t1, h, self.rtol, self.atol, self.fparams, self.iparams, self.max_steps,
+            self.counters,
+        )  # fmt: skip
+        if status == STATUS_STEP_COLLAPSE and t1 - t_got < min_step(t_got):
+            return STATUS_OK, h, t1
+        return status, h_next, t_got
+
+
+class _Stages:
+    """Buffers for one set of tracers and one Dormand-Prince attempt on them."""
+
+    def __init__(self, n_tracers: int, n_filament: int):
+        self.k = np.empty((7, n_tracers, 3))
+        self.y_stage = np.empty((n_tracers, 3))
+        self.y_new = np.empty((n_tracers, 3))
+        self.errors = np.empty(n_tracers)
+        self.fil_work = np.empty(n_filament)
+        self.fil_stage = np.empty((7, n_filament))
+        self.close = np.zeros(n_tracers, dtype=np.int64)
+
+
+@dataclass
+class _Control:
+    """Step-size controller state of one set of tracers."""
+
+    h: float
+    h_fil: float
+    h_prev: float = 0.0
+    err_prev: float = 1.0
+    rejected_last: bool = False
+
+
+class _Advector:
+    """The step loop: accepts, rejects and sub-steps (module docstring, "Step control")."""
+
+    def __init__(self, velocity, filament, rtol, atol, norm, controller, max_step, max_steps):
+        self.velocity = velocity
+        self.filament = filament
+        self.rtol = float(rtol)
+        self.atol = float(atol)
+        self.norm = norm
+        self.predictive = controller == "predictive"
+        self.max_step = float(max_step)
+        self.max_steps = int(max_steps)
+        # steps, rejected, sub-steps, sub-rejected, sub-stepped tracer-steps
+        self.counts = [0, 0, 0, 0, 0]
+
+    def _attempt(self, st: _Stages, y, fil, t, h, t_new, h_fil):
+        """One step of ``h`` from ``t`` (``st.k[0]`` holds the velocity at ``t``).
+
+        The filament goes from ``fil`` through the stage times into
+        ``st.fil_stage``; fills ``st.y_new``, ``st.errors`` and ``st.close``.
+        Returns ``(status, message, h_fil_next)``.
+        """
+        st.fil_work[:] = fil
+        st.close[:] = 0
+        t_prev = t
+        for s in range(1, 7):
+            t_s = t_new if s >= 5 else t + DP_NODES[s] * h
+            if t_s > t_prev:
+                status, h_fil, t_got = self.filament.advance(st.fil_work, t_prev, t_s, h_fil)
+                if status != STATUS_OK:
+                    message = (
+                        f"filament ({self.filament.method.name}): {STATUS_MESSAGES[int(status)]} "
+                        f"at t = {t_got:.9g} inside the tracer step {t:.9g}..{t_new:.9g}"
+                    )
+                    return int(status), message, h_fil
+                t_prev = t_s
+            st.fil_stage[s] = st.fil_work
+            target = st.y_new if s == 6 else st.y_stage
+            _stage_state(y, h, st.k, DP_MATRIX[s], s, target)
+            self.velocity(t_s, st.fil_stage[s], target, st.k[s], st.close)
+        _tracer_errors(y, st.y_new, h, st.k, DP_ERROR, self.rtol, self.atol, st.errors)
+        return STATUS_OK, "", h_fil
+
+    def integrate(self, st, y, fil, t, t_end, ctl, n_allowed, close_total, sub=False):
+        """Advance ``y`` (n, 3) and ``fil`` in place from ``t`` to ``t_end``.
+
+        ``st.k[0]`` holds the velocity at ``(t, y, fil)`` on entry and at
+        ``t_end`` on return; ``ctl`` carries the step proposal between calls;
+        ``close_total`` (n,) collects the close encounters of accepted steps.
+        ``n_allowed`` tracers per step may be sub-stepped. Returns
+        ``(t_reached, status, message)``.
+        """
+        i_step, i_rej = (2, 3) if sub else (0, 1)
+        while t < t_end:
+            if sum(self.counts[:4]) >= self.max_steps:
+                return t, STATUS_MAX_STEPS, f"tracers: exceeded max_steps = {self.max_steps}"
+            h_try = min(ctl.h, self.max_step)
+            # land exactly on t_end, never leaving a round-off-sized remainder
+            last = t + h_try >= t_end - 2.0 * min_step(t_end)
+            if last:
+                h_try = t_end - t
+            if h_try < min_step(t):
+                message = f"tracers: step size collapsed ({h_try:.3g}) at t = {t:.9g}"
+                return t, STATUS_STEP_COLLAPSE, message
+            t_new = t_end if last else t + h_try
+            status, message, h_fil = self._attempt(st, y, fil, t, h_try, t_new, ctl.h_fil)
+            if status != STATUS_OK:
+                return t, status, message
+            finite = bool(np.all(np.isfinite(st.y_new)))
+            err = control_error(st.errors, self.norm, n_allowed) if finite else math.inf
+            if not math.isfinite(err):
+                self.counts[i_rej] += 1
+                ctl.h = 0.2 * h_try
+                ctl.rejected_last = True
+                continue
+            if err > 1.0:
+                self.counts[i_rej] += 1
+                ctl.h = h_try * min(1.0, step_factor(err, DP_EXPONENT))
+                ctl.rejected_last = True
+                continue
+            if n_allowed > 0:
+                failing = np.flatnonzero(st.errors > 1.0)
+                if failing.size:
+                    status, message = self._substep(st, failing, y, fil, t, t_new, h_try, ctl)
+                    if status != STATUS_OK:
+                        return t, status, message
+            self.counts[i_step] += 1
+            fac = step_factor(err, DP_EXPONENT)
+            if self.predictive:
+                fac = accepted_step_factor(
+                    fac, err, ctl.err_prev, h_try, ctl.h_prev, ctl.rejected_last, DP_EXPONENT
+                )
+            ctl.h_prev = h_try
+            ctl.err_prev = max(err, ERR_FLOOR)
+            ctl.rejected_last = False
+            # a step cut short to land on t_end says nothing about the next one
+            ctl.h = max(ctl.h, h_try * fac) if last else h_try * fac
+            ctl.h_fil = h_fil
+            t = t_new
+            y[:] = st.y_new
+            fil[:] = st.fil_stage[6]
+            st.k[0] = st.k[6]
+            close_total += st.close
+        return t, STATUS_OK, ""
+
+    def _substep(self, st, failing, y, fil, t, t_new, h_try, ctl):
+        """Integrate the tracers ``failing`` again over ``[t, t_new]`` on their own.
+
+        Their results replace theirs in ``st`` (positions, close encounters,
+        and the velocity at ``t_new``, evaluated with the main filament).
+        """
+        self.counts[4] += failing.size
+        sub = _Stages(failing.size, fil.size)
+        ys = np.ascontiguousarray(y[failing])
+        sub.k[0] = st.k[0][failing]
+        fil_sub = fil.copy()
+        worst = float(st.errors[failing].max())
+        h0 = h_try * max(FAC_MIN, min(1.0, SAFETY * worst**-DP_EXPONENT))
+        sub_ctl = _Control(h=h0, h_fil=ctl.h_fil)
+        close = np.zeros(failing.size, dtype=np.int64)
+        t_got, status, message = self.integrate(sub, ys, fil_sub, t, t_new, sub_ctl, 0, close, True)
+        if status != STATUS_OK:
+            return status, f"{message} (sub-stepping {failing.size} tracers)"
+        st.y_new[failing] = ys
+        st.close[failing] = close
+        k_end = np.empty_like(ys)
+        self.velocity(t_new, st.fil_stage[6], ys, k_end, np.zeros(failing.size, dtype=np.int64))
+        st.k[6][failing] = k_end
+        return STATUS_OK, ""
+
+
 def advect(
     scene: Scene,
     filament_positions0: np.ndarray,
@@ -208,20 +452,28 @@ def advect(
     include_filament: bool = True,
     parallel: bool | None = None,
     norm: str = "max",
+    controller: str = "predictive",
+    substep_fraction: float = 0.0,
 ) -> AdvectionResult:
     """Advect tracers (n, 3) in the flow of the filament (N, dim) from ``t0`` to ``t1``.
 
-    Scheme, order and cost: module docstring. ``rtol``, ``atol`` [length]
-    control the tracer error (``norm`` 'max' over tracers or 'rms');
-    ``filament_rtol``/``filament_atol`` (default: the scene's integrator
-    tolerances) the filament's, integrated with ``scene.integrator.method``.
+    Scheme, order, step control and cost: module docstring. ``rtol``,
+    ``atol`` [length] control the tracer error (``norm`` 'max': every
+    tracer's error, or 'rms' over all tracers); ``filament_rtol`` and
+    ``filament_atol`` (default: the scene's integrator tolerances) the
+    filament's, integrated with ``scene.integrator.method``.
     ``sample_times`` (increasing, within [t0, t1], default ``[t0, t1]``) are
     hit exactly; ``t0`` and ``t1`` are always included. ``max_step`` bounds
-    the tracer step (default T/16). ``include_filament=False`` leaves out the
-    filament's flow (tracers then follow the background shear; the filament
-    is still evolved and recorded). ``parallel`` as in
-    :func:`tracer_velocity`. Raises :class:`AdvectionError` carrying
-    the partial result on failure.
+    the tracer step (default T/16). ``controller``: 'predictive' or
+    'standard'. ``substep_fraction`` in [0, 1): the fraction of tracers per
+    step that may be sub-stepped instead of shrinking everyone's step (needs
+    ``norm='max'``). ``include_filament=False`` leaves out the filament's
+    flow (tracers then follow the background shear; the filament is still
+    evolved and recorded). ``parallel`` as in
+    :func:`filsim.mixing.velocity.tracer_velocity`. The result's
+    ``extra['next_step']`` is the step proposal at ``t1`` (a ``first_step``
+    for a continuation). Raises
+    :class:`AdvectionError` carrying the partial result on failure.
     """
     fil_scene = scene.filament
     t0 = float(t0)
@@ -230,137 +482,68 @@ def advect(
         raise ValueError(f"need finite t0 <= t1, got t0 = {t0!r}, t1 = {t1!r}")
     if not (rtol > 0 and atol > 0):
         raise ValueError("`rtol` and `atol` must be positive")
-    if norm not in ("max", "rms"):
+    if norm not in NORMS:
         raise ValueError(f"`norm` = {norm!r}: must be 'max' or 'rms'")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"`controller` = {controller!r}: must be one of {CONTROLLERS}")
+    if not 0.0 <= float(substep_fraction) < 1.0:
+        raise ValueError(f"`substep_fraction` = {substep_fraction!r}: must be in [0, 1)")
+    if substep_fraction > 0 and norm != "max":
+        raise ValueError("`substep_fraction` > 0 needs norm = 'max' (a per-tracer acceptance)")
     fil = _filament_flat(scene, filament_positions0)
     y = _as_points(tracer_positions0, "tracer_positions0").copy()
     if not np.all(np.isfinite(y)):
         raise ValueError("`tracer_positions0` contains non-finite values")
     times = _sample_schedule(t0, t1, sample_times)
-    period = scene.derived().period
     if max_step is None:
-        max_step = period / 16.0
+        max_step = scene.derived().period / 16.0
     if not max_step > 0:
         raise ValueError("`max_step` must be positive")
 
     integ = scene.integrator
-    method = get_method(integ.method)
-    f_rtol = integ.rtol if filament_rtol is None else float(filament_rtol)
-    f_atol = integ.atol if filament_atol is None else float(filament_atol)
-    fparams, iparams = scene.packed()
+    filament = _Filament(
+        scene,
+        integ.rtol if filament_rtol is None else float(filament_rtol),
+        integ.atol if filament_atol is None else float(filament_atol),
+    )
     velocity = _Field(scene, include_filament, parallel)
-    use_max = norm == "max"
-
+    stepper = _Advector(velocity, filament, rtol, atol, norm, controller, max_step, max_steps)
     n_tr = y.shape[0]
-    n_fil = fil.size
+    n_allowed = int(math.floor(float(substep_fraction) * n_tr))
+
     kept_tr = np.empty((times.size, n_tr, 3))
     kept_fil = np.empty((times.size, fil_scene.n_beads, fil_scene.dim))
     kept_tr[0] = y
     kept_fil[0] = fil.reshape(fil_scene.n_beads, fil_scene.dim)
     close_total = np.zeros(n_tr, dtype=np.int64)
-    close_step = np.zeros(n_tr, dtype=np.int64)
-    fil_counters = np.zeros(N_COUNTERS, dtype=np.int64)
-    n_steps = 0
-    n_rejected = 0
-
-    k = np.empty((7, n_tr, 3))
-    y_stage = np.empty((n_tr, 3))
-    y_new = np.empty((n_tr, 3))
-    fil_work = np.empty(n_fil)
-    fil_stage = np.empty((7, n_fil))
-    dummy = np.zeros(n_tr, dtype=np.int64)
+    st = _Stages(n_tr, fil.size)
 
     start = time.perf_counter()
-    t = t0
-    velocity(t, fil, y, k[0], dummy)
+    velocity(t0, fil, y, st.k[0], np.zeros(n_tr, dtype=np.int64))
     h = float(first_step)
     if h <= 0.0:
-        h = _initial_step(y, k[0], rtol, atol)
-    h = min(h, max_step)
-    h_fil = integ.first_step
-    status = STATUS_OK
-    message = STATUS_MESSAGES[STATUS_OK]
+        h = _initial_step(y, st.k[0], rtol, atol)
+    ctl = _Control(h=min(h, max_step), h_fil=integ.first_step)
+    t = t0
+    status, message = STATUS_OK, STATUS_MESSAGES[STATUS_OK]
     n_done = 1
     for idx in range(1, times.size):
-        t_end = times[idx]
-        while t < t_end and status == STATUS_OK:
-            if n_steps + n_rejected >= max_steps:
-                status = STATUS_MAX_STEPS
-                message = f"tracers: exceeded max_steps = {max_steps}"
-                break
-            last = False
-            h_try = min(h, max_step)
-            # land exactly on t_end, never leaving a round-off-sized remainder
-            if t + h_try >= t_end - 2.0 * min_step(t_end):
-                h_try = t_end - t
-                last = True
-            if h_try < min_step(t):
-                status = STATUS_STEP_COLLAPSE
-                message = f"tracers: step size collapsed ({h_try:.3g}) at t = {t:.9g}"
-                break
-            # filament through the stage times, then the tracer stages
-            fil_work[:] = fil
-            h_f = h_fil
-            t_prev = t
-            close_step[:] = 0
-            for s in range(1, 7):
-                if s >= 5:
-                    t_s = t_end if last else t + h_try
-                else:
-                    t_s = t + DP_NODES[s] * h_try
-                if t_s > t_prev:
-                    f_status, h_f, t_got = _advance_filament(
-                        method.advance, fil_work, t_prev, t_s, h_f, f_rtol, f_atol, fparams,
-                        iparams, integ.max_steps, fil_counters,
-                    )  # fmt: skip
-                    if f_status != STATUS_OK:
-                        status = int(f_status)
-                        message = (
-                            f"filament ({method.name}): {STATUS_MESSAGES[int(f_status)]} "
-                            f"at t = {t_got:.9g} inside the tracer step {t:.9g}..{t + h_try:.9g}"
-                        )
-                        break
-                    t_prev = t_s
-                fil_stage[s] = fil_work
-                target = y_new if s == 6 else y_stage
-                _stage_state(y, h_try, k, DP_MATRIX[s], s, target)
-                velocity(t_s, fil_stage[s], target, k[s], close_step)
-            if status != STATUS_OK:
-                break
-            err = _tracer_error(y, y_new, h_try, k, DP_ERROR, rtol, atol, use_max)
-            if not (np.isfinite(err) and np.all(np.isfinite(y_new))):
-                n_rejected += 1
-                h = 0.2 * h_try
-                continue
-            fac = FAC_MAX if err == 0.0 else min(FAC_MAX, max(FAC_MIN, SAFETY * err**-DP_EXPONENT))
-            if err <= 1.0:
-                n_steps += 1
-                t = t_end if last else t + h_try
-                y[:] = y_new
-                fil[:] = fil_stage[6]
-                k[0] = k[6]
-                close_total += close_step
-                h_fil = h_f
-                h = max(h, h_try * fac) if last else h_try * fac
-            else:
-                n_rejected += 1
-                h = h_try * min(1.0, fac)
+        t, status, why = stepper.integrate(st, y, fil, t, times[idx], ctl, n_allowed, close_total)
         if status != STATUS_OK:
+            message = why or STATUS_MESSAGES.get(status, str(status))
             break
         kept_tr[idx] = y
         kept_fil[idx] = fil.reshape(fil_scene.n_beads, fil_scene.dim)
         n_done = idx + 1
     wall = time.perf_counter() - start
 
-    counters = dict(
-        zip(
-            TRACER_COUNTER_NAMES,
-            (n_steps, n_rejected, velocity.n_calls, velocity.n_pairs),
-            strict=True,
-        )
-    )
+    values = (*stepper.counts, velocity.n_calls, velocity.n_pairs)
+    counters = dict(zip(TRACER_COUNTER_NAMES, (int(v) for v in values), strict=True))
     counters.update(
-        {f"filament_{name}": int(c) for name, c in zip(COUNTER_NAMES, fil_counters, strict=True)}
+        {
+            f"filament_{name}": int(c)
+            for name, c in zip(COUNTER_NAMES, filament.counters, strict=True)
+        }
     )
     result = AdvectionResult(
         scene=scene,
@@ -373,25 +556,11 @@ def advect(
         status=status,
         message=message,
     )
+    result.extra["next_step"] = float(ctl.h)
     if status != STATUS_OK:
-        result.extra.update(failure_time=float(t), failure_step=float(h))
+        result.extra.update(failure_time=float(t), failure_step=float(ctl.h))
         raise AdvectionError(message, result)
     return result
-
-
-def _advance_filament(advance, y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
-    """``advance`` the filament to ``t1``; returns ``(status, h_next, t_reached)``.
-
-    The integrators' step loop can stop a few ulps short of ``t1`` (when
-    ``t + h`` rounds below ``t1``) and then report a step-size collapse for
-    the remaining ``~1e-18``. Over the short sub-intervals between tracer
-    stage times this happens often; the state is then at ``t1`` to round-off,
-    so it is accepted, keeping the step proposal from before the call.
-    """
-    status, h_next, t_got = advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters)
-    if status == STATUS_STEP_COLLAPSE and t1 - t_got < min_step(t_got):
-        return STATUS_OK, h, t1
-    return status, h_next, t_got
 
 
 def _sample_schedule(t0, t1, sample_times) -> np.ndarray:

@@ -18,6 +18,14 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
+from .mixing_figures import (  # noqa: E402, F401  (the mixing study's figures, re-exported)
+    cpdf_figure,
+    msd_figure,
+    tracer_bench_figure,
+    tracer_snapshot_figure,
+    window_state_figure,
+)
+
 
 def save_figure(fig, *paths) -> None:
     """Save ``fig`` to each path (format from the suffix), atomically, and close it."""
@@ -581,124 +589,10 @@ def setup_sketch_figure(run: xr.Dataset):
     return fig
 
 
-def _mixing_label(ds: xr.Dataset) -> str:
-    return (
-        rf"$\bar\mu$ = {float(ds.attrs['derived.mubar']):.3g}, "
-        rf"$\sigma$ = {float(ds.attrs['flow.sigma']):g}, N = {int(ds.attrs['filament.n_beads'])}, "
-        f"{ds.sizes['tracer']} tracers"
-    )
-
-
-def tracer_snapshot_figure(ds: xr.Dataset, snapshot: int = 8):
-    """Fig. 5A,B: tracers at t = 0 and t = snapshot T (or the last period end), by initial radius.
-
-    Rows: the two times; columns: x-y (the filament's plane, filament drawn)
-    and x-z projections. Colour: radius of the ring each tracer started on.
-    """
-    last = ds.sizes["strobe"] - 1
-    picks = [0, min(int(snapshot), last)]
-    radius = ds["initial_radius"].values
-    size = float(np.clip(4000.0 / max(radius.size, 1), 3.0, 30.0))
-    fig, axes = plt.subplots(2, 2, figsize=(10, 8.5), squeeze=False)
-    scatter = None
-    for row, k in enumerate(picks):
-        pos = ds["tracer_position"].isel(strobe=k).values
-        fil = ds["filament_position"].isel(strobe=k).values
-        t_label = f"t = {int(ds['strobe'][k])} T"
-        for col, (c, name) in enumerate(((1, "y"), (2, "z"))):
-            ax = axes[row][col]
-            scatter = ax.scatter(pos[:, 0], pos[:, c], c=radius, s=size, cmap="viridis", lw=0)
-            if c == 1:
-                ax.plot(fil[:, 0], fil[:, 1], "k-", lw=1.2, label="filament")
-            else:
-                ax.plot(fil[:, 0], np.zeros(fil.shape[0]), "k-", lw=1.2, label="filament")
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.set_xlabel("x")
-            ax.set_ylabel(name)
-            ax.set_title(f"{t_label}: x-{name} projection", fontsize=10)
-    axes[0][0].legend(fontsize=8, loc="upper right")
-    fig.colorbar(scatter, ax=axes, shrink=0.8, label="initial ring radius")
-    fig.suptitle(f"tracers (fig. 5A,B): {_mixing_label(ds)}", fontsize=10)
-    return fig
-
-
-def msd_figure(ds: xr.Dataset):
-    """Fig. 5C: MSD against q (log-log) with slope-1 and slope-2 guides and the fitted slope."""
-    q = ds["q"].values[1:]
-    msd = ds["msd"].values[1:]
-    fig, ax = plt.subplots(figsize=(5.8, 4.5))
-    ax.loglog(q, msd, "o", ms=3, label=r"$\langle\rho^2\rangle(q)$")
-    if "msd_centred" in ds:
-        centred = ds["msd_centred"].values[1:]
-        slope_c = float(ds.attrs.get("msd_centred.slope", np.nan))
-        ax.loglog(q, centred, "s", ms=2, mfc="none", color="tab:gray",
-                  label=rf"about the mean drift (slope {slope_c:.2f})")  # fmt: skip
-    if q.size:
-        anchor_q, anchor_m = q[0], msd[0]
-        ax.loglog(q, anchor_m * (q / anchor_q), "k--", lw=0.8, label="slope 1")
-        ax.loglog(q, anchor_m * (q / anchor_q) ** 2, "k:", lw=0.8, label="slope 2")
-    slope = float(ds.attrs.get("msd.slope", np.nan))
-    if np.isfinite(slope):
-        lo, hi = int(ds.attrs["msd.q_min"]), int(ds.attrs["msd.q_max"])
-        qf = np.arange(lo, hi + 1)
-        fit = np.exp(float(ds.attrs["msd.intercept"])) * qf**slope
-        err = float(ds.attrs.get("msd.slope_boot_stderr", np.nan))
-        label = f"fit q = {lo}..{hi}: slope {slope:.2f}"
-        if np.isfinite(err):
-            label += rf" $\pm$ {err:.2f}"
-        ax.loglog(qf, fit, "-", color="tab:red", lw=1.5, label=label)
-    ax.set_xlabel("q (cycles)")
-    ax.set_ylabel(r"$\langle \rho^2 \rangle (qT)$")
-    ax.set_title(f"MSD (fig. 5C)\n{_mixing_label(ds)}", fontsize=9)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
 
-def cpdf_figure(ds: xr.Dataset):
-    """CCDF P(|dX_c| >= x) of each displacement component with the fitted tails.
-
-    In-plane components (x, y) on log-log axes, the out-of-plane one (z) on
-    semi-log axes; both maximum-likelihood tails (power law and exponential)
-    are drawn above their thresholds, scaled to the empirical tail fraction.
-    """
-    prob = ds["ccdf_probability"].values
-    n_total = prob.size
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.3), squeeze=False)
-    for ax, comp in zip(axes[0], ds["xyz"].values, strict=True):
-        sel = ds.sel(xyz=comp)
-        x = sel["ccdf_abs_displacement"].values
-        ok = x > 0
-        ax.plot(x[ok], prob[ok], ".", ms=2, color="tab:blue", label="data")
-        frac = float(sel["tail_n"]) / n_total if n_total else np.nan
-        alpha = float(sel["tail_power_law_exponent"])
-        if np.isfinite(alpha):
-            u = float(sel["tail_power_law_threshold"])
-            xs = np.geomspace(u, x.max(), 50)
-            err = float(sel["tail_power_law_exponent_stderr"])
-            label = rf"power law $x^{{-{alpha:.2f} \pm {err:.2f}}}$"
-            ax.plot(xs, frac * (xs / u) ** -alpha, "-", color="tab:red", label=label)
-        rate = float(sel["tail_exponential_rate"])
-        if np.isfinite(rate):
-            u = float(sel["tail_exponential_threshold"])
-            xs = np.linspace(u, x.max(), 50)
-            err = float(sel["tail_exponential_rate_stderr"])
-            label = rf"exp$(-\lambda x)$, $\lambda$ = {rate:.3g} $\pm$ {err:.2g}"
-            ax.plot(xs, frac * np.exp(-rate * (xs - u)), "--", color="tab:green", label=label)
-        if str(comp) == "z":
-            ax.set_yscale("log")
-            ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3))
-            ax.set_title("out of plane: |dZ|", fontsize=10)
-        else:
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-            ax.set_title(f"in plane: |d{str(comp).upper()}|", fontsize=10)
-        ax.set_xlabel(f"|d{comp}| per cycle")
-        ax.set_ylabel(r"$P(|\Delta X| \geq x)$")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle(f"CCDF of per-cycle displacements: {_mixing_label(ds)}", fontsize=10)
     fig.tight_layout()
     return fig
 

@@ -221,6 +221,30 @@ FIGURE_PAGES = {
         "Tails of the per-cycle displacements (section III.C)",
         "fig5_cpdf.rst",
     ),
+    "fig5_window_state": (
+        "mixing",
+        "Sec. III.C text: the filament's state over the tracer window",
+        "The filament's state over the tracer window, block by block",
+        "fig5_window_state.rst",
+    ),
+    "fig4_theta_return_maps": (
+        "period3",
+        "Fig. 4, continued: Theta return maps",
+        "Theta return maps at complex points of fig. 4",
+        "fig4_return_maps.rst",
+    ),
+    "table2_classes": (
+        "map",
+        "Table II: every entry by class",
+        "Table II entry by entry, coloured by class",
+        "table2_classes.rst",
+    ),
+    "tracers_bench": (
+        "accuracy",
+        "What the tracer advection costs",
+        "Tracer advection: cost per step controller and thread count",
+        "tracers_bench.rst",
+    ),
 }
 
 BENCH_TITLES = {
@@ -297,6 +321,17 @@ def report_pages(
                 "accuracy",
                 {"study": title},
                 "bench.rst",
+            )
+    if config["cycles"].get("branches"):
+        for sigma in sigmas:
+            add(
+                f"results/report/branches/sigma{sigma}.html",
+                f"results/figures/branches/sigma{sigma}.png",
+                "figure",
+                f"Periodic orbits followed up the column sigma = {sigma}",
+                "map",
+                {"result": f"Branches at sigma = {sigma}"},
+                "branches.rst",
             )
     for sigma in sigmas:
         for mubar in mubars:

@@ -38,7 +38,10 @@ def _killing_method(monkeypatch, after_calls):
                 raise Killed
             return method.advance(*args)
 
-        return type(method)(method.name, method.order, method.implicit, method.description, advance)
+        return type(method)(
+            method.name, method.order, method.implicit, method.description, advance,
+            method.new_history,
+        )  # fmt: skip
 
     monkeypatch.setattr(simulate_module, "get_method", fake)
 
@@ -55,6 +58,22 @@ def test_resume_is_bitwise_identical(scene, tmp_path, monkeypatch):
     np.testing.assert_array_equal(resumed.strobe_positions, full.strobe_positions)
     assert resumed.counters == full.counters
     assert not ckpt.exists()
+
+
+@pytest.mark.parametrize("method", ["rodas4", "ndf"])
+def test_sampled_resume_is_bitwise_identical(scene, tmp_path, monkeypatch, method):
+    """Four samples per period: the NDF's history goes on from sample to sample and into
+    the checkpoint, so the resumed run repeats the uninterrupted one to the bit."""
+    scene = scene.replace({"record.samples_per_period": 4, "integrator.method": method})
+    full = simulate_module.simulate(scene)
+    ckpt = tmp_path / "run.checkpoint.nc"
+    with monkeypatch.context() as m:
+        _killing_method(m, after_calls=4 * 7 + 2)
+        with pytest.raises(Killed):
+            simulate_module.simulate(scene, checkpoint=ckpt, checkpoint_every=3)
+    resumed = simulate_module.simulate(scene, checkpoint=ckpt, checkpoint_every=3)
+    np.testing.assert_array_equal(resumed.sample_positions, full.sample_positions)
+    assert resumed.counters == full.counters
 
 
 def test_checkpoint_of_another_scene_is_ignored(scene, tmp_path, monkeypatch, capsys):

@@ -26,7 +26,8 @@ def test_simulate_writes_a_run_with_its_parameters(tmp_path, capsys):
     assert attrs["filament.n_beads"] == 32
     assert attrs["filament.bead_diameter"] == 0.005
     assert attrs["record.periods"] == 2
-    assert attrs["integrator"] == "rodas4" and attrs["counter.n_steps"] > 0
+    assert attrs["integrator"] == "auto" and attrs["counter.n_steps"] > 0
+    assert attrs["integrator.method_resolved"] == "ndf"
     assert "git_revision" in attrs and "filsim_version" in attrs
     err = capsys.readouterr().err
     assert "mubar=3.35e+05" in err and f"wrote {out}" in err
@@ -104,7 +105,7 @@ def test_plot_writes_a_png(tmp_path):
         (["--set", "bogus.key=1"], "bogus.key = 1: unknown scene section 'bogus'; allowed:"),
         (["--set", "flow.sigma"], "override 'flow.sigma': expected KEY=VALUE"),
         (["--set", "flow.sigma=[1"], "value is not valid YAML"),
-        (["--method", "euler"], "--method euler: must be one of ['cash_karp'"),
+        (["--method", "euler"], "--method euler: must be one of ['auto', 'cash_karp'"),
         (["--scene", "/nonexistent/scene.yaml"], "scene file '/nonexistent/scene.yaml': file does"),
         (["--initial", "/nonexistent/shape.csv"], "--initial /nonexistent/shape.csv: file does"),
     ],

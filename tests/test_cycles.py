@@ -1016,7 +1016,8 @@ def test_cycle_search_of_a_run_made_with_ndf_maps_with_rodas4(tmp_path):
     assert ds.attrs["cycles.n_strobes"] == 7 - 2
 
     # extend_periods integrates on from the run's last state: the same trajectory as a
-    # longer run, to the run's tolerance (the step control restarts at the join)
+    # longer run, to round-off (a run's step control, an NDF history included, restarts
+    # at every period end; what differs is the time offset of the join)
     extended, longer = tmp_path / "extended.nc", tmp_path / "longer.nc"
     # (jvp_rtol None, the schema's default, and a list of periods are written as attrs too)
     extra = {"p_max": 2, "extend_periods": 4, "jvp_rtol": None, "periods": [1, 2]}
@@ -1026,5 +1027,12 @@ def test_cycle_search_of_a_run_made_with_ndf_maps_with_rodas4(tmp_path):
     cycles_run_to_file(long_run, {**params, "p_max": 2}, longer)
     a, b = read_dataset(extended), read_dataset(longer)
     assert a.attrs["cycles.n_strobes"] == b.attrs["cycles.n_strobes"] == 11 - 2
-    assert np.allclose(a["closest_return"].values, b["closest_return"].values, rtol=1e-4)
+    from filsim.io import read_run
+    from filsim.workflow import extended_positions
+
+    joined = extended_positions(read_run(run_path), 4, progress=False)
+    # the period ends themselves (measured 9e-14 apart): the closest returns computed from
+    # them are minima of ratios of small differences, which at this straight fixed point
+    # move by 7e-4 relative for a 1e-13 change of the positions
+    assert np.abs(joined - read_run(long_run)["position"].values).max() < 1e-12
     assert bool(ds["success"].values[0]) and ds["residual"].values[0] <= 1e-9

@@ -507,3 +507,55 @@ def test_tangent_block_leaves_the_state_path_bitwise_unchanged(tab, rng):
         W_LOCAL, exponent,
     )  # fmt: skip
     assert (result, y.tobytes(), counters.tolist()) == (plain, y_plain, c_plain)
+
+
+# --------------------------------------------------------------------------
+# auto, the default
+# --------------------------------------------------------------------------
+
+
+def test_auto_runs_the_method_it_resolves_to():
+    """auto is ndf with a history, rodas4 without one, ros34pw2 with Rotne-Prager drag:
+    to the bit the same states and counters as calling those methods."""
+    from filsim.integrate import bdf, resolve_method
+
+    assert Scene().integrator.method == "auto"
+    fparams, iparams, y0, t_end, _ = convergence_problem(1e4)
+    rpy = Scene.from_dict(CONVERGENCE_SCENE).replace({"fluid.drag": "rotne_prager"})
+    rpy_fparams, rpy_iparams = rpy.packed()
+    cases = [
+        ("local", fparams, iparams, True),
+        ("local", fparams, iparams, False),
+        ("rotne_prager", rpy_fparams, rpy_iparams, False),
+    ]
+    for drag, fp, ip, with_history in cases:
+        name = resolve_method("auto", drag, with_history)
+        results = []
+        for method in ("auto", name):
+            y = y0.copy()
+            counters = np.zeros(N_COUNTERS, dtype=np.int64)
+            extra = (bdf.new_history(y.size),) if with_history else ()
+            for t0, t1 in ((0.0, 0.5 * t_end), (0.5 * t_end, t_end)):
+                status, _, _ = METHODS[method].advance(
+                    y, t0, t1, 0.0, 1e-6, 1e-6, fp, ip, 10**6, counters, *extra
+                )
+                assert status == STATUS_OK
+            results.append((y, counters))
+        np.testing.assert_array_equal(results[0][0], results[1][0])
+        np.testing.assert_array_equal(results[0][1], results[1][1])
+    assert resolve_method("rodas3", "rotne_prager") == "rodas3"
+
+
+def test_a_run_records_what_auto_resolved_to(tmp_path):
+    from filsim.io import read_dataset, run_to_dataset, write_dataset
+    from filsim.simulate import simulate
+
+    scene = Scene.from_dict(CONVERGENCE_SCENE).replace({"record.periods": 1})
+    result = simulate(scene)
+    assert result.extra_attrs["integrator.method_resolved"] == "ndf"
+    path = write_dataset(run_to_dataset(result), tmp_path / "run.nc")
+    ds = read_dataset(path)
+    assert ds.attrs["integrator.method"] == "auto"
+    assert ds.attrs["integrator.method_resolved"] == "ndf"
+    rpy = simulate(scene.replace({"fluid.drag": "rotne_prager"}))
+    assert rpy.extra_attrs["integrator.method_resolved"] == "ros34pw2"

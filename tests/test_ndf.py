@@ -9,6 +9,7 @@ from test_integrators import convergence_problem, fitted_slope
 from filsim.initial import initial_positions
 from filsim.integrate import METHODS, N_COUNTERS, STATUS_OK, bdf
 from filsim.integrate._common import C_JAC, C_RHS, C_STEPS, STATUS_MAX_STEPS, STATUS_NOT_FINITE
+from filsim.model.jacobian import W_LOCAL
 from filsim.scene import Scene
 
 ADVANCE = METHODS["ndf"].advance
@@ -202,3 +203,54 @@ def test_newton_cost_stays_flat_with_resolution():
         rhs_per_step[n_beads] = counters[C_RHS] / counters[C_STEPS]
     assert steps[1024] < 1.2 * steps[64], steps
     assert rhs_per_step[1024] < 1.15 * rhs_per_step[64], rhs_per_step
+
+
+def test_history_goes_on_across_calls():
+    """A period in 32 calls that pass the history on costs little more than in 2 calls
+    (measured at N = 64, mubar 3.35e5, tolerance 1e-6 from the straight start: 165 and 143
+    steps; the rest comes from fitting whole steps into each interval); restarting at
+    order 1 on every call, as without a history, costs far more (424 steps)."""
+    _, fparams, iparams, y0, period = paper_filament(64, 3.35e5)
+
+    def steps(calls, options=0):
+        y = y0.copy()
+        counters = np.zeros(N_COUNTERS, dtype=np.int64)
+        history = bdf.new_history(y.size)
+        times = np.linspace(0.0, period, calls + 1)
+        for t0, t1 in zip(times[:-1], times[1:], strict=True):
+            status, _, t_reached = bdf.advance(
+                y, t0, t1, 0.0, 1e-6, 1e-6, fparams, iparams, 10**6, counters, W_LOCAL,
+                history, options,
+            )  # fmt: skip
+            assert status == STATUS_OK and t_reached == t1
+            if t1 == times[calls // 2]:
+                y_half = y.copy()
+        return counters[C_STEPS], y_half
+
+    two, y_two = steps(2)
+    many, y_many = steps(32)
+    restarted, _ = steps(32, bdf.OPT_RESTART)
+    assert many <= 1.25 * two, (two, many)
+    assert restarted > 2 * many, (many, restarted)
+    # at T/2 (the compression half period amplifies differences by ~1e5 before T) both are
+    # within a few tolerances of the truth
+    assert np.abs(y_many - y_two).max() < 1e-5
+
+
+def test_a_history_from_elsewhere_is_not_used():
+    """The history is used only for the time and the state it was left at: a call from
+    another state (or time) starts afresh, as a call without one does."""
+    fparams, iparams, y0, t_end, _ = convergence_problem(1e4)
+    history = bdf.new_history(y0.size)
+    y = y0.copy()
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    bdf.advance(y, 0.0, 0.5 * t_end, 0.0, 1e-6, 1e-6, fparams, iparams, 10**6, counters,
+                W_LOCAL, history, 0)  # fmt: skip
+    assert history[bdf.H_VALID] == 1.0 and history[bdf.H_TIME] == 0.5 * t_end
+    moved = y.copy()
+    moved[0] += 1e-9
+    fresh, _, _, _, _ = run(moved, fparams, iparams, 0.5 * t_end, t_end, 1e-6)
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    bdf.advance(moved, 0.5 * t_end, t_end, 0.0, 1e-6, 1e-6, fparams, iparams, 10**6, counters,
+                W_LOCAL, history, 0)  # fmt: skip
+    np.testing.assert_array_equal(moved, fresh)

@@ -28,8 +28,15 @@ def rng():
 
 
 def small_scene(**overrides) -> Scene:
-    """A 16-bead filament in the straight phase (mubar = 1e3), bent 1 % at t = 0."""
+    """A 16-bead filament in the straight phase (mubar = 1e3), bent 1 % at t = 0.
+
+    Integrated with rodas4: the composition tests allow a few tolerances between
+    two integrations of the same map, which holds for a method whose local
+    extrapolation keeps the global error near the tolerance; the NDF (the default,
+    auto) grows past it (37-62 tolerances here).
+    """
     values = {
+        "integrator.method": "rodas4",
         "filament.n_beads": 16,
         "filament.mubar": 1e3,
         "initial.perturbation.amplitude": 1e-2,

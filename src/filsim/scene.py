@@ -44,8 +44,8 @@ from .model.rhs import DRAG_KINDS, FLOW_KINDS, N_FPARAMS, N_IPARAMS
 INEXTENSIBLE_K = 1.0e4
 
 # Methods valid with non-local drag: a W-method, which keeps its order with an
-# approximate Jacobian, and the explicit reference.
-NONLOCAL_METHODS = ("ros34pw2", "cash_karp")
+# approximate Jacobian, the explicit reference, and auto (which picks the W-method).
+NONLOCAL_METHODS = ("ros34pw2", "cash_karp", "auto")
 
 OBSERVABLES = (
     "curvature",
@@ -243,13 +243,15 @@ class Initial:
 
 @dataclass(frozen=True)
 class Integrator:
-    """Time integration. method: a name in filsim.integrate.METHODS.
+    """Time integration. method: a name in filsim.integrate.METHODS; ``auto`` picks the
+    fastest accurate one for the scene (filsim.integrate.resolve_method; a run's file
+    records the choice as ``integrator.method_resolved``).
 
     rtol, atol: tolerances of the mixed error norm (atol in length units).
     max_steps: limit on steps per sampling interval; first_step: 0 picks one.
     """
 
-    method: str = "rodas4"
+    method: str = "auto"
     rtol: float = 1e-6
     atol: float = 1e-6
     max_steps: int = 100_000_000

@@ -17,7 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from .initial import initial_positions
-from .integrate import COUNTER_NAMES, N_COUNTERS, STATUS_MESSAGES, STATUS_OK, get_method
+from .integrate import (
+    COUNTER_NAMES,
+    N_COUNTERS,
+    STATUS_MESSAGES,
+    STATUS_OK,
+    get_method,
+    resolve_method,
+)
 from .io import read_dataset, run_to_dataset, write_dataset, write_partial
 from .model.rhs import rhs
 from .scene import NONLOCAL_METHODS, Scene
@@ -82,9 +89,11 @@ def simulate(
     the controller would try next are written there (atomically) every
     ``checkpoint_every`` periods, and a run that finds a checkpoint of the
     same scene and initial state resumes from it. Because the kernels are
-    deterministic and the checkpoint holds the exact state and step size, a
-    resumed run gives bit for bit the result of an uninterrupted one. The
-    checkpoint is removed when the run completes.
+    deterministic and the checkpoint holds the exact state, the step size and
+    a multistep method's history (:attr:`filsim.integrate.Method.new_history`,
+    carried from one sample to the next within a period and started afresh
+    at each period end), a resumed run gives bit for bit the result of an
+    uninterrupted one. The checkpoint is removed when the run completes.
     """
     fil = scene.filament
     derived = scene.derived()
@@ -96,6 +105,7 @@ def simulate(
             f"{list(NONLOCAL_METHODS)}; the other implicit methods assume the exact "
             "(local-drag) Jacobian"
         )
+    resolved = resolve_method(method.name, scene.fluid.drag, method.new_history is not None)
     if positions0 is None:
         positions0 = initial_positions(scene)
     positions0 = np.asarray(positions0, dtype=float)
@@ -117,11 +127,14 @@ def simulate(
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     integ = scene.integrator
     h = integ.first_step
+    # a multistep method's past values go on from one sample to the next in a period
+    history = method.new_history(y.size) if method.new_history else None
+    extra = () if history is None else (history,)
     status = STATUS_OK
     n_done = 1
     wall_before = 0.0
     if checkpoint is not None:
-        resumed = _read_checkpoint(checkpoint, scene, positions0, times)
+        resumed = _read_checkpoint(checkpoint, scene, positions0, times, history)
         if resumed is not None:
             n_done, h, counters, wall_before = resumed[1:]
             kept[:n_done] = resumed[0]
@@ -129,9 +142,14 @@ def simulate(
     bar = _progress_bar(progress, periods, derived.period, (n_done - 1) // stride)
     start = time.perf_counter()
     for k in range(n_done, times.size):
+        if history is not None and (k - 1) % stride == 0:
+            # the history restarts at each period end, so that the period map stays a
+            # function of the state there alone (as a later run from it sees it)
+            history = method.new_history(y.size)
+            extra = (history,)
         status, h, t_reached = method.advance(
             y, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams, iparams,
-            integ.max_steps, counters,
+            integ.max_steps, counters, *extra,
         )  # fmt: skip
         if status != STATUS_OK:
             break
@@ -139,7 +157,9 @@ def simulate(
         n_done = k + 1
         if checkpoint is not None and k % (stride * checkpoint_every) == 0 and k < times.size - 1:
             elapsed = wall_before + time.perf_counter() - start
-            _write_checkpoint(checkpoint, scene, kept[:n_done], times, counters, h, elapsed)
+            _write_checkpoint(
+                checkpoint, scene, kept[:n_done], times, counters, h, elapsed, history
+            )
         if bar is not None and k % stride == 0:
             elapsed = time.perf_counter() - start
             bar.update(1)
@@ -163,6 +183,7 @@ def simulate(
         status=int(status),
         message=STATUS_MESSAGES[int(status)],
     )
+    result.extra_attrs["integrator.method_resolved"] = resolved
     if status != STATUS_OK:
         last = kept[n_done - 1]
         velocity = np.empty(last.size)
@@ -265,14 +286,18 @@ class _PeriodLines:
         pass
 
 
-def _write_checkpoint(path, scene, kept, times, counters, h, wall) -> None:
+def _write_checkpoint(path, scene, kept, times, counters, h, wall, history=None) -> None:
     import xarray as xr
     import yaml
 
-    ds = xr.Dataset(
-        {"position": (("sample", "bead", "component"), kept)},
-        coords={"time": ("sample", times[: kept.shape[0]])},
-    )
+    data = {"position": (("sample", "bead", "component"), kept)}
+    if history is not None:
+        data["integrator_history"] = (
+            ("history",),
+            history,
+            {"long_name": "the integrator's past values at the last sample (method-specific)"},
+        )
+    ds = xr.Dataset(data, coords={"time": ("sample", times[: kept.shape[0]])})
     ds.attrs.update(
         scene_yaml=yaml.safe_dump(scene.to_dict(), sort_keys=False),
         h_next=float(h),
@@ -282,8 +307,11 @@ def _write_checkpoint(path, scene, kept, times, counters, h, wall) -> None:
     write_dataset(ds, path)
 
 
-def _read_checkpoint(path, scene, positions0, times):
-    """``(kept, n_done, h, counters, wall)`` from a matching checkpoint, else None."""
+def _read_checkpoint(path, scene, positions0, times, history=None):
+    """``(kept, n_done, h, counters, wall)`` from a matching checkpoint, else None.
+
+    ``history`` (the method's, or None) is overwritten with the checkpoint's.
+    """
     import yaml
 
     path = Path(path)
@@ -293,15 +321,19 @@ def _read_checkpoint(path, scene, positions0, times):
     same_scene = ds.attrs.get("scene_yaml") == yaml.safe_dump(scene.to_dict(), sort_keys=False)
     kept = np.asarray(ds["position"].values)
     n_done = kept.shape[0]
+    saved_history = ds["integrator_history"].values if "integrator_history" in ds else None
     if (
         not same_scene
         or n_done > times.size
         or not np.array_equal(kept[0], positions0)
         or not np.array_equal(ds["time"].values, times[:n_done])
+        or (history is not None and (saved_history is None or saved_history.shape != history.shape))
     ):
         print(f"ignoring checkpoint {path}: it belongs to another run", file=sys.stderr)
         return None
     counters = np.asarray(ds.attrs["counters"], dtype=np.int64).reshape(N_COUNTERS)
+    if history is not None:
+        history[:] = saved_history
     print(f"resuming from checkpoint {path} at t = {times[n_done - 1]:.6g}", file=sys.stderr)
     return kept, n_done, float(ds.attrs["h_next"]), counters.copy(), float(ds.attrs["wall_time_s"])
 

@@ -170,10 +170,17 @@ def phase_map(
     y = positions.ravel().copy()
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     h = integ.first_step
+    # a multistep method's history goes on across the landing points within a period
+    # and restarts at period ends, as in simulate
+    extra = ()
     for k in range(1, n + 1):
+        if method.new_history and (k0 + k - 1) % m == 0:
+            extra = (method.new_history(y.size),)
+        elif method.new_history and not extra:
+            extra = (method.new_history(y.size),)
         status, h, t_reached = method.advance(
             y, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams, iparams,
-            integ.max_steps, counters,
+            integ.max_steps, counters, *extra,
         )  # fmt: skip
         if status != STATUS_OK:
             raise SimulationError(

@@ -31,7 +31,30 @@ tolerance they were given.
 Step and order control (after Shampine & Reichelt): the step changes by
 re-sampling the interpolating polynomial of the differences (:func:`rescale_matrix`);
 the order may change by one after ``k + 1`` steps of equal size, to the
-neighbour whose error estimate allows the largest step.
+neighbour whose error estimate allows the largest step. The step may also
+shrink after any accepted step, when the error estimate (the smaller of the
+standard and Gustafsson's predictive proposals, the latter from the last two
+steps' errors) says the next one would fail. Why: with the step held for
+``k + 1`` steps, where the flow speeds up the error grows from step to step
+and only a rejection brought the step down, by too little to stop the next
+rejection; 12-20 % of the attempts were rejected on the work-precision cases,
+against 0-4 % with the early shrink (N = 256, tolerance 1e-6; ``OPT_HOLD_STEP``
+keeps the old rule for the benchmarks).
+
+Landing: each call ends exactly at ``t1`` with whole steps. When the step
+changes, the rest of the interval is split into equal steps near the one
+wanted (a remainder under ``LANDING_STRETCH`` of it is spread over them), so
+the spacing stays equal across the end of the interval.
+
+The history goes on from one call to the next (:func:`new_history`: the
+differences, the order, the step and what the controllers remember), so a
+run sampled often still climbs to high order: on the buckled case at mubar
+3.35e5 (N = 256, tolerance 1e-6) a period takes 157, 163 and 179 steps with
+2, 8 and 32 calls, against 165, 227 and 442 when each call restarts at
+order 1 (``OPT_RESTART``). What grows with the calls is the fitting of
+whole steps into each interval. A call whose ``y`` or ``t0`` is not what the
+history was left at starts afresh, with a step estimated from the first two
+right-hand sides.
 
 Why a Jacobian every step: the stiff stretching springs are geometrically
 nonlinear, so a Jacobian from an earlier step lets the Newton iteration
@@ -58,9 +81,6 @@ Together these keep Newton's cost per step flat in N: at mubar 3.35e4,
 tolerance 1e-6, two calls per period, N = 64 and 1024 take 100 and 108
 steps, 2.5 and 2.4 right-hand sides and 1.1 Jacobians per step (before:
 100 and 140 steps, 2.4 and 3.4 right-hand sides, 1.0 and 1.4 Jacobians).
-
-Each call starts afresh at order 1 (the ``advance`` contract carries only
-the state), with a step estimated from the first two right-hand sides.
 """
 
 from __future__ import annotations
@@ -68,15 +88,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..model.jacobian import W_LOCAL, approximate_jacobian, jacobian_band_tension_from
 from ..model.rhs import I_DIM, rhs
 from ._common import (
-    C_JAC,
-    C_LU,
     C_REJECTED,
     C_RHS,
-    C_SOLVE,
     C_STEPS,
+    ERR_FLOOR,
     STATUS_MAX_STEPS,
     STATUS_NOT_FINITE,
     STATUS_OK,
@@ -86,11 +103,12 @@ from ._common import (
     error_norm,
     min_step,
 )
-from .banded import PIVOT_THRESHOLD, any_interchange, band_lu, band_solve_known, iteration_matrix
+from .newton_matrix import FACTOR_BLOCKS, FACTOR_FAILED, assemble_and_factor, solve
 
 MAX_ORDER = 5
 ORDER = MAX_ORDER  # the order the registry reports: the highest used
 NEWTON_MAXITER = 4
+NEWTON_TOL = 0.1
 # Klopfenstein's NDF coefficients, kappa_k for k = 1..5 (index 0 unused; the
 # order-5 formula is the BDF, as in Shampine & Reichelt).
 KAPPA = np.array([0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0])
@@ -99,6 +117,40 @@ ALPHA = (1.0 - KAPPA) * GAMMA
 ERROR_CONST = KAPPA * GAMMA + 1.0 / np.arange(1, MAX_ORDER + 2)
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
+# a remainder of up to this fraction of the planned steps is spread over them
+# (stretching each a little) rather than taken as one more step
+LANDING_STRETCH = 0.1
+
+# Options of the kernel (bits), for the benchmarks of what each choice costs.
+OPT_BAND_LU = 1  # the general pivoted banded LU instead of the block LU
+OPT_TWO_ITERATIONS = 2  # no memory of the contraction rate: at least two iterations
+OPT_KEEP_MATRIX = 4  # keep the factorisation while c = h / alpha_k is unchanged
+OPT_RESTART = 8  # ignore the history: restart at order 1 on every call
+OPT_HOLD_STEP = 16  # change the step only after order + 1 equal steps or a rejection
+
+# The history (one float64 array, :func:`new_history`): a header, then the
+# backward differences D[0..MAX_ORDER + 2] row by row.
+H_VALID = 0  # 1.0 when the rest describes the state at H_TIME
+H_TIME = 1
+H_ORDER = 2
+H_STEP = 3  # the step the differences are spaced by
+H_EQUAL = 4  # steps taken at that step since it last changed
+H_WANTED = 5  # the step the controller asked for (H_STEP is it fitted to the interval)
+H_RATE = 6  # remembered Newton contraction factor rate / (1 - rate)
+H_ERR_PREV = 7  # the last accepted step's error norm (kept above ERR_FLOOR), its step
+H_STEP_PREV = 8  # and its order, for the predictive step control
+H_ORDER_PREV = 9
+# diagnostics, added up over the history's life (not read by the kernel)
+H_NEWTON_FAILS = 10  # attempts rejected because Newton did not converge
+H_ERROR_FAILS = 11  # attempts rejected by the error test
+H_BAND_FACTORS = 12  # factorisations that fell back on the banded LU
+H_ONE_ITERATION = 13  # accepted steps whose Newton iteration stopped after one solve
+H_HEAD = 16
+
+
+def new_history(n: int) -> np.ndarray:
+    """An empty history for a state of ``n`` unknowns (the first call starts afresh)."""
+    return np.zeros(H_HEAD + (MAX_ORDER + 3) * n)
 
 
 @njit(cache=True, error_model="numpy")
@@ -150,59 +202,95 @@ def rescale_differences(diffs, order, factor, work, scratch):
 
 
 @njit(cache=True, error_model="numpy")
+def _weighted_norm(x, weights):
+    acc = 0.0
+    for i in range(x.shape[0]):
+        e = x[i] * weights[i]
+        acc += e * e
+    return np.sqrt(acc / x.shape[0])
+
+
+@njit(cache=True, error_model="numpy")
 def _newton(
     t,
     y_pred,
     psi,
     inv_c,
-    rtol,
-    atol,
+    weights,
     newton_tol,
+    fac_memory,
     corr,
     y_iter,
     f_eval,
     delta,
+    mode,
+    blocks,
     lu,
     pivots,
     row_end,
-    swapped,
-    half,
+    n_beads,
+    dim,
     fparams,
     iparams,
     counters,
 ):
     """Simplified Newton on ``G(d) = d + psi - c f(t, y_pred + d)`` from ``d = corr``.
 
-    ``corr`` is updated in place; returns whether the iteration converged, judged
-    by its contraction rate (the norm is :func:`error_norm` scaled by ``y_pred``).
+    ``corr`` is updated in place. Returns ``(converged, iterations, fac)``:
+    the iteration stops when ``fac * |delta|`` is below ``newton_tol``, with
+    ``fac = rate / (1 - rate)`` from the last two corrections, and on the
+    first one ``fac = fac_memory`` (inf: never); ``fac`` is the last one
+    measured (``fac_memory`` if none was, inf after a failure).
     """
     n = corr.shape[0]
     norm_old = 0.0
-    rate = -1.0
+    fac = fac_memory
     for it in range(NEWTON_MAXITER):
         for i in range(n):
             y_iter[i] = y_pred[i] + corr[i]
         rhs(t, y_iter, fparams, iparams, f_eval)
         counters[C_RHS] += 1
         if not all_finite(f_eval):
-            return False
+            return False, it + 1, np.inf
         for i in range(n):
             delta[i] = f_eval[i] - (psi[i] + corr[i]) * inv_c
-        band_solve_known(lu, n, half, pivots, row_end, delta, swapped)
-        counters[C_SOLVE] += 1
-        norm = error_norm(delta, y_pred, y_pred, rtol, atol)
+        solve(mode, blocks, lu, pivots, row_end, n_beads, dim, delta, counters)
+        norm = _weighted_norm(delta, weights)
         if it > 0:
             rate = norm / norm_old
             # diverging, or too slow to meet the tolerance in the iterations left
             remaining = NEWTON_MAXITER - it
             if rate >= 1.0 or rate**remaining / (1.0 - rate) * norm > newton_tol:
-                return False
+                return False, it + 1, rate / (1.0 - rate) if rate < 1.0 else np.inf
+            fac = rate / (1.0 - rate)
         for i in range(n):
             corr[i] += delta[i]
-        if norm == 0.0 or (rate > 0.0 and rate / (1.0 - rate) * norm < newton_tol):
-            return True
+        if norm == 0.0 or fac * norm < newton_tol:
+            return True, it + 1, fac
         norm_old = norm
-    return False
+    return False, NEWTON_MAXITER, fac
+
+
+@njit(cache=True, error_model="numpy")
+def _steps_to(remaining, wanted):
+    """How many equal steps cover ``remaining`` with steps near ``wanted``."""
+    ratio = remaining / wanted
+    m = np.floor(ratio)
+    if m < 1.0:
+        return 1
+    if ratio > (1.0 + LANDING_STRETCH) * m:
+        m += 1.0
+    return int(m)
+
+
+@njit(cache=True, error_model="numpy")
+def _fits(remaining, h):
+    """Whether ``remaining`` is a whole number of steps ``h`` (to round-off); that number."""
+    ratio = remaining / h
+    m = np.round(ratio)
+    if m >= 1.0 and abs(ratio - m) <= 1e-9 * m:
+        return int(m)
+    return 0
 
 
 @njit(cache=True, error_model="numpy")
@@ -229,22 +317,34 @@ def initial_step(t, y, f0, t1, rtol, atol, fparams, iparams, y_tmp, f_tmp, count
 
 
 @njit(cache=True, error_model="numpy")
-def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_kind):
+def advance(
+    y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_kind, history, options
+):
     """Integrate ``y`` in place from ``t0`` to exactly ``t1`` with the variable-order NDF.
 
-    Arguments and return values as :func:`filsim.integrate.cash_karp.advance`
-    (the incoming ``h`` is not used: each call restarts at order 1), then
-    ``w_kind``, the Newton matrix (:func:`filsim.model.jacobian.approximate_jacobian`).
+    Arguments and return values as :func:`filsim.integrate.cash_karp.advance`,
+    then ``w_kind``, the Newton matrix (:func:`filsim.model.jacobian.approximate_jacobian`),
+    ``history`` (:func:`new_history`), updated in place, and ``options``
+    (``OPT_*`` bits, 0 for the method as registered). When ``history`` holds
+    the state at ``t0`` (same time, same ``y`` to the bit) the integration
+    goes on from it; otherwise it starts at order 1 with a step estimated
+    from the first two right-hand sides (the incoming ``h`` is not used).
     """
     n = y.shape[0]
     dim = iparams[I_DIM]
+    n_beads = n // dim
     half = 3 * dim - 1
+    use_band = (options & OPT_BAND_LU) != 0
+    two_iterations = (options & OPT_TWO_ITERATIONS) != 0
+    keep_matrix = (options & OPT_KEEP_MATRIX) != 0
+    hold_step = (options & OPT_HOLD_STEP) != 0
     jac = np.empty((n, 2 * half + 1))
-    row_sums = np.zeros((n // dim, dim, dim))
+    row_sums = np.zeros((n_beads, dim, dim))
+    blocks = np.zeros((n_beads, 5, dim, dim))
     lu = np.zeros((n, 3 * half + 1))
-    pivots = np.empty(n, dtype=np.int64)
+    pivots = np.zeros(n, dtype=np.int64)
     row_end = np.empty(n, dtype=np.int64)
-    diffs = np.zeros((MAX_ORDER + 3, n))
+    diffs = history[H_HEAD:].reshape((MAX_ORDER + 3, n))
     scratch = np.empty((MAX_ORDER + 1, n))
     work = np.zeros((MAX_ORDER + 1, MAX_ORDER + 1))
     y_pred = np.empty(n)
@@ -253,99 +353,153 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
     corr = np.empty(n)
     delta = np.empty(n)
     f_eval = np.empty(n)
+    weights = np.empty(n)
     t = t0
     if not t1 > t0:
         return STATUS_OK, h, t
-    rhs(t, y, fparams, iparams, f_eval)
-    counters[C_RHS] += 1
-    if not all_finite(f_eval):
-        return STATUS_NOT_FINITE, 0.0, t
-    h = initial_step(t, y, f_eval, t1, rtol, atol, fparams, iparams, y_new, psi, counters)
-    newton_tol = max(10.0 * np.finfo(np.float64).eps / rtol, min(0.03, np.sqrt(rtol)))
-    order = 1
-    diffs[0, :] = y
-    for i in range(n):
-        diffs[1, i] = h * f_eval[i]
-    n_equal = 0
-    swapped = False
+    resume = (options & OPT_RESTART) == 0 and history[H_VALID] == 1.0 and history[H_TIME] == t0
+    if resume:
+        for i in range(n):
+            if diffs[0, i] != y[i]:
+                resume = False
+                break
+    history[H_VALID] = 0.0
+    if resume:
+        order = int(history[H_ORDER])
+        h = history[H_STEP]
+        n_equal = int(history[H_EQUAL])
+        h_wanted = history[H_WANTED]
+        fac_memory = history[H_RATE]
+        err_prev = history[H_ERR_PREV]
+        h_prev = history[H_STEP_PREV]
+        order_prev = int(history[H_ORDER_PREV])
+    else:
+        rhs(t, y, fparams, iparams, f_eval)
+        counters[C_RHS] += 1
+        if not all_finite(f_eval):
+            return STATUS_NOT_FINITE, 0.0, t
+        h = initial_step(t, y, f_eval, t1, rtol, atol, fparams, iparams, y_new, psi, counters)
+        order = 1
+        diffs[:, :] = 0.0
+        diffs[0, :] = y
+        for i in range(n):
+            diffs[1, i] = h * f_eval[i]
+        n_equal = 0
+        h_wanted = h
+        fac_memory = 1.0  # unknown: the first iteration counts only if its correction is tiny
+        err_prev = 0.0
+        h_prev = h
+        order_prev = 0
+    newton_tol = max(10.0 * np.finfo(np.float64).eps / rtol, NEWTON_TOL)
+    # fit the step to the interval: keep it if it divides the interval, else
+    # spread the interval over equal steps near the one wanted
+    steps_left = _fits(t1 - t, h) if h <= (1.0 + LANDING_STRETCH) * h_wanted else 0
+    if steps_left == 0:
+        steps_left = _steps_to(t1 - t, h_wanted)
+        h_fit = (t1 - t) / steps_left
+        rescale_differences(diffs, order, h_fit / h, work, scratch)
+        h = h_fit
+        n_equal = 0
+    matrix_c = -1.0  # c of the factorisation held (OPT_KEEP_MATRIX), none yet
+    mode = FACTOR_FAILED
     attempts = 0
-    while t < t1:
+    while steps_left > 0:
         if attempts >= max_steps:
-            return STATUS_MAX_STEPS, h, t
+            return STATUS_MAX_STEPS, h_wanted, t
         attempts += 1
-        # land on t1; a remainder of less than a tenth of the step is taken
-        # with it (stretching it a little) rather than left as a sliver
-        last = t + 1.1 * h >= t1 - min_step(t1)
-        if last and h != t1 - t:
-            h_end = t1 - t
-            rescale_differences(diffs, order, h_end / h, work, scratch)
-            h = h_end
-            n_equal = 0
         if h < min_step(t):
             return STATUS_STEP_COLLAPSE, h, t
-        t_new = t1 if last else t + h
-        # predictor and the history term, row by row over the differences
+        t_new = t1 if steps_left == 1 else t + h
+        # predictor and the history term, one pass over the differences
         a_k = ALPHA[order]
-        y_pred[:] = diffs[0]
-        psi[:] = 0.0
-        for j in range(1, order + 1):
-            row = diffs[j]
-            coef = GAMMA[j] / a_k
-            for i in range(n):
-                y_pred[i] += row[i]
-                psi[i] += coef * row[i]
+        inv_a = 1.0 / a_k
+        for i in range(n):
+            yp = diffs[0, i]
+            ps = 0.0
+            for j in range(1, order + 1):
+                v = diffs[j, i]
+                yp += v
+                ps += GAMMA[j] * v
+            y_pred[i] = yp
+            psi[i] = ps * inv_a
+            weights[i] = 1.0 / (atol + rtol * abs(yp))
         c = h / a_k
         inv_c = 1.0 / c
         converged = False
         corr[:] = 0.0
-        factored = False
+        factored = True
+        iterations = 0
+        # the remembered factor grows a little each step, so that a run of steps
+        # that stop after one iteration measures the rate again now and then
+        fac_memory = max(fac_memory, np.finfo(np.float64).eps) ** 0.8
         for attempt_jac in range(2):
             # first at the predictor with the accepted state's tension; if the
             # iteration stalls, at its last iterate, from which it goes on
             if attempt_jac == 1 and not all_finite(corr):
                 break
-            for i in range(n):
-                y_new[i] = y_pred[i] + corr[i]
-            if attempt_jac == 0 and w_kind == W_LOCAL:
-                jacobian_band_tension_from(t_new, y_new, y, fparams, iparams, jac)
-            else:
-                approximate_jacobian(t_new, y_new, fparams, iparams, w_kind, row_sums, jac)
-            counters[C_JAC] += 1
-            iteration_matrix(jac, inv_c, lu, n, half, swapped)
-            info = band_lu(lu, n, half, half, pivots, row_end, PIVOT_THRESHOLD)
-            counters[C_LU] += 1
-            swapped = any_interchange(pivots, n)
-            factored = info == 0
-            if not factored:
-                break
-            converged = _newton(
+            if not (attempt_jac == 0 and keep_matrix and c == matrix_c):
+                for i in range(n):
+                    y_new[i] = y_pred[i] + corr[i]
+                mode = assemble_and_factor(
+                    t_new,
+                    y_new,
+                    y if attempt_jac == 0 else y_new,
+                    fparams,
+                    iparams,
+                    w_kind,
+                    inv_c,
+                    blocks,
+                    jac,
+                    row_sums,
+                    lu,
+                    pivots,
+                    row_end,
+                    use_band,
+                    counters,
+                )
+                matrix_c = c
+                if mode == FACTOR_FAILED:
+                    factored = False
+                    matrix_c = -1.0
+                    break
+                if mode != FACTOR_BLOCKS and not use_band:
+                    history[H_BAND_FACTORS] += 1.0
+            converged, iterations, fac = _newton(
                 t_new,
                 y_pred,
                 psi,
                 inv_c,
-                rtol,
-                atol,
+                weights,
                 newton_tol,
+                fac_memory if attempt_jac == 0 and not two_iterations else np.inf,
                 corr,
                 y_new,
                 f_eval,
                 delta,
+                mode,
+                blocks,
                 lu,
                 pivots,
                 row_end,
-                swapped,
-                half,
+                n_beads,
+                dim,
                 fparams,
                 iparams,
                 counters,
             )
+            fac_memory = fac
             if converged:
                 break
         if not converged:
             # a fresh Jacobian did not help: halve the step
             counters[C_REJECTED] += 1
-            rescale_differences(diffs, order, 0.5, work, scratch)
-            h *= 0.5
+            history[H_NEWTON_FAILS] += 1.0
+            matrix_c = -1.0
+            h_wanted = 0.5 * h
+            steps_left = _steps_to(t1 - t, h_wanted)
+            h_fit = (t1 - t) / steps_left
+            rescale_differences(diffs, order, h_fit / h, work, scratch)
+            h = h_fit
             n_equal = 0
             if h < min_step(t):
                 return STATUS_STEP_COLLAPSE if factored else STATUS_SINGULAR, h, t
@@ -354,34 +508,62 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
             y_new[i] = y_pred[i] + corr[i]
             delta[i] = ERROR_CONST[order] * corr[i]
         en = error_norm(delta, y, y_new, rtol, atol)
-        if not np.isfinite(en):
+        if not en <= 1.0:
             counters[C_REJECTED] += 1
-            rescale_differences(diffs, order, MIN_FACTOR, work, scratch)
-            h *= MIN_FACTOR
+            history[H_ERROR_FAILS] += 1.0
+            factor_h = MIN_FACTOR
+            if np.isfinite(en):
+                factor_h = max(MIN_FACTOR, 0.9 * en ** (-1.0 / (order + 1)))
+            h_wanted = factor_h * h
+            steps_left = _steps_to(t1 - t, h_wanted)
+            h_fit = (t1 - t) / steps_left
+            rescale_differences(diffs, order, h_fit / h, work, scratch)
+            h = h_fit
             n_equal = 0
             if h < min_step(t):
-                return STATUS_NOT_FINITE, h, t
-            continue
-        if en > 1.0:
-            counters[C_REJECTED] += 1
-            factor = max(MIN_FACTOR, 0.9 * en ** (-1.0 / (order + 1)))
-            rescale_differences(diffs, order, factor, work, scratch)
-            h *= factor
-            n_equal = 0
+                return STATUS_NOT_FINITE if not np.isfinite(en) else STATUS_STEP_COLLAPSE, h, t
             continue
         # accepted
         counters[C_STEPS] += 1
+        if iterations == 1:
+            history[H_ONE_ITERATION] += 1.0
         t = t_new
+        steps_left -= 1
         y[:] = y_new
         n_equal += 1
         for i in range(n):
             d = corr[i]
             diffs[order + 2, i] = d - diffs[order + 1, i]
             diffs[order + 1, i] = d
-        for j in range(order, -1, -1):
+        for j in range(order, 0, -1):
             for i in range(n):
                 diffs[j, i] += diffs[j + 1, i]
-        if n_equal < order + 1:
+        # D[0] is the accepted state itself, to the bit (a later call checks it)
+        diffs[0, :] = y_new
+        # the step the error allows at this order: the standard proposal, and
+        # where the last step had the same order, the predictive one (its error
+        # constant changes as it did over the last step); the smaller of the two
+        fac_same = en ** (-1.0 / (order + 1)) if en > 0.0 else MAX_FACTOR
+        if order == order_prev and err_prev > 0.0:
+            fac_same = min(
+                fac_same, (h / h_prev) * (err_prev / max(en, 1e-10) ** 2) ** (1.0 / (order + 1))
+            )
+        err_prev = max(en, ERR_FLOOR)
+        h_prev = h
+        order_prev = order
+        change_now = n_equal >= order + 1
+        if not change_now and not hold_step and 0.9 * fac_same < 1.0:
+            # the error grows: shrink now rather than after the next rejection
+            h_wanted = max(MIN_FACTOR, 0.9 * fac_same) * h
+            if steps_left > 0:
+                steps_left = _steps_to(t1 - t, h_wanted)
+                h_fit = (t1 - t) / steps_left
+                rescale_differences(diffs, order, h_fit / h, work, scratch)
+                h = h_fit
+                n_equal = 0
+                matrix_c = -1.0
+            continue
+        if not change_now or steps_left == 0:
             continue
         # order and step: the neighbour order whose estimate allows the largest step
         en_low = np.inf
@@ -395,7 +577,6 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
                 delta[i] = ERROR_CONST[order + 1] * diffs[order + 2, i]
             en_high = error_norm(delta, y, y, rtol, atol)
         fac_low = en_low ** (-1.0 / order) if en_low > 0.0 else MAX_FACTOR
-        fac_same = en ** (-1.0 / (order + 1)) if en > 0.0 else MAX_FACTOR
         fac_high = en_high ** (-1.0 / (order + 2)) if en_high > 0.0 else MAX_FACTOR
         best = fac_same
         change = 0
@@ -406,11 +587,34 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_k
             best = fac_high
             change = 1
         order += change
-        factor = min(MAX_FACTOR, 0.9 * best)
-        rescale_differences(diffs, order, factor, work, scratch)
-        h *= factor
+        h_wanted = min(MAX_FACTOR, 0.9 * best) * h
+        steps_left = _steps_to(t1 - t, h_wanted)
+        h_fit = (t1 - t) / steps_left
+        rescale_differences(diffs, order, h_fit / h, work, scratch)
+        h = h_fit
         n_equal = 0
-    return STATUS_OK, h, t
+        matrix_c = -1.0
+    history[H_VALID] = 1.0
+    history[H_TIME] = t1
+    history[H_ORDER] = order
+    history[H_STEP] = h
+    history[H_EQUAL] = n_equal
+    history[H_WANTED] = h_wanted
+    history[H_RATE] = fac_memory
+    history[H_ERR_PREV] = err_prev
+    history[H_STEP_PREV] = h_prev
+    history[H_ORDER_PREV] = order_prev
+    return STATUS_OK, h_wanted, t
 
 
-__all__ = ["ORDER", "advance", "rescale_differences", "rescale_matrix"]
+__all__ = [
+    "OPT_BAND_LU",
+    "OPT_KEEP_MATRIX",
+    "OPT_RESTART",
+    "OPT_TWO_ITERATIONS",
+    "ORDER",
+    "advance",
+    "new_history",
+    "rescale_differences",
+    "rescale_matrix",
+]

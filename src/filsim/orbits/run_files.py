@@ -210,7 +210,9 @@ def continuation_to_file(
     mubar_from = float(p["from"]) if p["from"] is not None else scene.filament.mubar
     if mubar_from is None or not mubar_from > 0 or not float(p["to"]) > 0:
         raise ValueError("--from and --to must be positive (and the run must state its mubar)")
-    fmap = ShapeMap(scene, jvp_method="tangent", steps_per_period=1)
+    from ..strobe import with_tangent_method
+
+    fmap = ShapeMap(with_tangent_method(scene), jvp_method="tangent", steps_per_period=1)
     period = p["period"]
     if p["cycles"]:
         k = p["cycle"]

@@ -11,7 +11,10 @@ about 1e5 at mubar 3.35e5, 1e9 at 3.35e6), so the pointwise state at ``T``
 is not a fair judge of an integrator; :func:`amplification` measures that
 factor so the reports can show it. Wall times are medians over repeats after
 a warm-up call (compilation excluded), for a whole period (``[0, T/2]`` then
-``[T/2, T]``).
+``[T/2, T]``), and so are the thread's CPU times next to them: on a machine
+that others share, the wall time counts the time the process waits for a
+core, the CPU time does not (it still shares the core's caches and, with
+simultaneous multithreading, its execution units).
 
 Methods whose probed cost per period exceeds ``budget_s`` are skipped and
 recorded as such (the explicit method at small mubar would take many
@@ -50,11 +53,52 @@ def method_allowed(name: str, scene: Scene) -> bool:
     return scene.fluid.drag != "rotne_prager" or name in NONLOCAL_METHODS
 
 
+def variant_methods() -> dict[str, Method]:
+    """The NDF and Radau kernels with one of their choices undone, for the benchmarks.
+
+    Each name is the method's and the option (``filsim.integrate.bdf.OPT_*``,
+    ``filsim.integrate.radau.OPT_*``): ``ndf_band_lu`` (the pivoted banded
+    LU instead of the block LU), ``ndf_two_iterations`` (no remembered
+    contraction rate), ``ndf_keep_matrix`` (the factorisation kept while
+    ``h / alpha_k`` is unchanged), ``ndf_hold_step`` (the step changed only
+    after ``k + 1`` equal steps or a rejection), ``ndf_restart`` (order 1 at
+    every call), ``radau_jac_at_start`` (the Jacobian at the step's start).
+    """
+    from ..integrate import METHODS, bdf, radau
+    from ..integrate import _ndf_variant as ndf_variant
+    from ..integrate import _radau_variant as radau_variant
+
+    ndf = METHODS["ndf"]
+    out = {}
+    for suffix, option in [
+        ("band_lu", bdf.OPT_BAND_LU),
+        ("two_iterations", bdf.OPT_TWO_ITERATIONS),
+        ("keep_matrix", bdf.OPT_KEEP_MATRIX),
+        ("hold_step", bdf.OPT_HOLD_STEP),
+        ("restart", bdf.OPT_RESTART),
+    ]:
+        name = f"ndf_{suffix}"
+        out[name] = Method(
+            name, ndf.order, True, f"ndf with {suffix}", ndf_variant(option), ndf.new_history
+        )
+    rad = METHODS["radau"]
+    out["radau_jac_at_start"] = Method(
+        "radau_jac_at_start",
+        rad.order,
+        True,
+        "radau with the Jacobian at the step's start",
+        radau_variant(radau.OPT_JAC_AT_START),
+    )
+    return out
+
+
 def all_methods() -> dict[str, Method]:
-    """Every integrator the studies can compare: the registry plus scipy's."""
+    """Every integrator the studies can compare: the registry, the option variants of
+    :func:`variant_methods` and scipy's."""
     from ..integrate import METHODS
 
     methods = dict(METHODS)
+    methods.update(variant_methods())
     try:
         from ..integrate.scipy_ivp import bench_methods
 
@@ -80,6 +124,8 @@ class Timing:
     wall_min_s: float
     counters: dict[str, int]
     status: int
+    cpu_s: float = np.nan  # median CPU time of this thread over the repeats [s]
+    cpu_min_s: float = np.nan
 
 
 def integrate_to(
@@ -94,20 +140,25 @@ def integrate_to(
     """Integrate from ``times[0]`` through each later time; time the whole chain."""
     fparams, iparams = scene.packed()
     walls = []
+    cpus = []
     for _ in range(max(repeats, 1)):
         y = np.array(y0, dtype=float).ravel()
         counters = np.zeros(N_COUNTERS, dtype=np.int64)
+        # a multistep method goes on from one interval to the next, as in a run
+        extra = (method.new_history(y.size),) if method.new_history else ()
         states = []
         h = 0.0
         status = STATUS_OK
         start = time.perf_counter()
+        start_cpu = time.thread_time()
         for t0, t1 in zip(times[:-1], times[1:], strict=True):
             status, h, _ = method.advance(
-                y, t0, t1, h, tol, tol, fparams, iparams, max_steps, counters
+                y, t0, t1, h, tol, tol, fparams, iparams, max_steps, counters, *extra
             )
             if status != STATUS_OK:
                 break
             states.append(y.copy())
+        cpus.append(time.thread_time() - start_cpu)
         walls.append(time.perf_counter() - start)
         if status != STATUS_OK:
             break
@@ -117,6 +168,8 @@ def integrate_to(
         wall_min_s=float(np.min(walls)),
         counters=dict(zip(COUNTER_NAMES, (int(c) for c in counters), strict=True)),
         status=int(status),
+        cpu_s=float(np.median(cpus)),
+        cpu_min_s=float(np.min(cpus)),
     )
 
 
@@ -192,6 +245,8 @@ def work_precision(
     err_period = np.full(shape, np.nan)
     wall = np.full(shape, np.nan)
     wall_min = np.full(shape, np.nan)
+    cpu = np.full(shape, np.nan)
+    cpu_min = np.full(shape, np.nan)
     status = np.full(shape, -1, dtype=np.int64)
     probed = np.full(shape[:2], np.nan)
     counters = {name: np.full(shape, -1, dtype=np.int64) for name in COUNTER_NAMES}
@@ -244,9 +299,12 @@ def work_precision(
                 err_period[ci, mi, ti] = np.abs(run.states[1] - ref.states[1]).max()
                 wall[ci, mi, ti] = run.wall_s
                 wall_min[ci, mi, ti] = run.wall_min_s
+                cpu[ci, mi, ti] = run.cpu_s
+                cpu_min[ci, mi, ti] = run.cpu_min_s
                 say(
                     f"[{case}] {name:12s} tol {tol:8.1e}: err(T/2) {err_half[ci, mi, ti]:9.3e} "
-                    f"wall/period {run.wall_s * 1e3:9.3f} ms steps {run.counters['n_steps']}"
+                    f"wall/period {run.wall_s * 1e3:9.3f} ms cpu {run.cpu_s * 1e3:9.3f} ms "
+                    f"steps {run.counters['n_steps']}"
                 )
     dims = ("case", "method", "tol")
     data_vars = {
@@ -254,6 +312,8 @@ def work_precision(
         "error_period": (dims, err_period, {"units": "length", "long_name": "max bead error at T"}),
         "wall_time": (dims, wall, {"units": "s", "long_name": "median wall time per period"}),
         "wall_time_min": (dims, wall_min, {"units": "s", "long_name": "min wall time per period"}),
+        "cpu_time": (dims, cpu, {"units": "s", "long_name": "median CPU time per period"}),
+        "cpu_time_min": (dims, cpu_min, {"units": "s", "long_name": "min CPU time per period"}),
         "status": (dims, status, {"long_name": "integrator status (0 ok, -1 not run)"}),
         "amplification_half": (
             ("case",),
@@ -361,17 +421,23 @@ def spatial_study(
     *,
     methods: Sequence[str] | None = None,
     repeats: int = 3,
+    reference: str | None = None,
+    reference_max_beads: int | None = None,
+    fit_min_beads: int = 64,
     progress: Callable[[str], None] | None = None,
 ) -> xr.Dataset:
     """Theta after one period from the perturbed straight state, and cost per period, vs N.
 
     One row per method (default: the scene's own), each with its error at
-    ``T/2`` and ``T`` against the tight reference at the same N. Theta comes
-    from the reference too (``theta_reference``): it is the angle of the top
-    bond, where the error of a 1e-6 run gathers, and at ``T`` it differs
-    between methods at that tolerance by more than between resolutions. The
-    bead diameter is scaled with the bond length (``d/a`` fixed) so that the
-    drag per unit length, and hence the continuum limit, stays the same.
+    ``T/2`` and ``T`` against the tight reference at the same N (``reference``:
+    its method, by default :func:`reference_method`; none above
+    ``reference_max_beads``). Theta comes from the reference too
+    (``theta_reference``): it is the angle of the top bond, where the error
+    of a 1e-6 run gathers, and at ``T`` it differs between methods at that
+    tolerance by more than between resolutions. The bead diameter is scaled
+    with the bond length (``d/a`` fixed) so that the drag per unit length,
+    and hence the continuum limit, stays the same. ``cost_exponent`` is the
+    slope of log CPU time against log N from ``fit_min_beads`` up.
     """
     from ..shape import contour_length, theta
 
@@ -380,6 +446,7 @@ def spatial_study(
     shape = (len(methods), len(n_beads))
     thetas = np.full(shape, np.nan)
     walls = np.full(shape, np.nan)
+    cpus = np.full(shape, np.nan)
     steps = np.full(shape, -1, dtype=np.int64)
     rejected = np.full(shape, -1, dtype=np.int64)
     lengths = np.full(shape, np.nan)
@@ -391,9 +458,12 @@ def spatial_study(
         y0 = initial_positions(sc).ravel()
         period = sc.derived().period
         times = [0.0, period / 2, period]
-        ref = integrate_to(get_method(reference_method(sc)), sc, y0, times, REFERENCE_TOL)
-        if len(ref.states) == 2:
-            theta_ref[ni] = theta(ref.states[1].reshape(n, sc.filament.dim))
+        ref_states: list[np.ndarray] = []
+        if reference_max_beads is None or n <= reference_max_beads:
+            ref_method = get_method(reference or reference_method(sc))
+            ref_states = integrate_to(ref_method, sc, y0, times, REFERENCE_TOL).states
+        if len(ref_states) == 2:
+            theta_ref[ni] = theta(ref_states[1].reshape(n, sc.filament.dim))
         say(f"reference N = {n:5d}: Theta(T) = {theta_ref[ni]:+.6f}")
         for mi, name in enumerate(methods):
             method = _method(name)
@@ -403,16 +473,24 @@ def spatial_study(
                 end = run.states[-1].reshape(n, sc.filament.dim)
                 thetas[mi, ni] = theta(end)
                 lengths[mi, ni] = contour_length(end)
-                if len(ref.states) == 2:
-                    err_half[mi, ni] = np.abs(run.states[0] - ref.states[0]).max()
-                    err_period[mi, ni] = np.abs(run.states[1] - ref.states[1]).max()
+                if len(ref_states) == 2:
+                    err_half[mi, ni] = np.abs(run.states[0] - ref_states[0]).max()
+                    err_period[mi, ni] = np.abs(run.states[1] - ref_states[1]).max()
             walls[mi, ni] = run.wall_s
+            cpus[mi, ni] = run.cpu_s
             steps[mi, ni] = run.counters["n_steps"]
             rejected[mi, ni] = run.counters["n_rejected"]
             say(
-                f"{name} N = {n:5d}: {run.wall_s * 1e3:.2f} ms/period, {steps[mi, ni]} steps, "
+                f"{name} N = {n:5d}: {run.wall_s * 1e3:.2f} ms/period (cpu "
+                f"{run.cpu_s * 1e3:.2f} ms), {steps[mi, ni]} steps, "
                 f"error at T/2 {err_half[mi, ni]:.2e}"
             )
+    fitted = np.asarray(n_beads) >= fit_min_beads
+    exponents = np.full(len(methods), np.nan)
+    for mi in range(len(methods)):
+        ok = fitted & np.isfinite(cpus[mi])
+        if ok.sum() >= 2:
+            exponents[mi] = np.polyfit(np.log(np.asarray(n_beads)[ok]), np.log(cpus[mi, ok]), 1)[0]
     dims = ("method", "n_beads")
     ds = xr.Dataset(
         {
@@ -433,6 +511,15 @@ def spatial_study(
                 {"units": "length", "long_name": "max bead error at T against the reference"},
             ),
             "wall_time": (dims, walls, {"units": "s", "long_name": "wall time per period"}),
+            "cpu_time": (dims, cpus, {"units": "s", "long_name": "CPU time per period"}),
+            "cost_exponent": (
+                ("method",),
+                exponents,
+                {
+                    "units": "1",
+                    "long_name": f"slope of log CPU time against log N for N >= {fit_min_beads}",
+                },
+            ),
             "n_steps": (dims, steps, {"long_name": "steps per period"}),
             "n_rejected": (dims, rejected, {"long_name": "rejected steps per period"}),
             "length": (dims, lengths, {"units": "length", "long_name": "contour length at T"}),
@@ -441,6 +528,8 @@ def spatial_study(
     )
     ds.attrs.update(_bench_attrs({"spatial": scene}, repeats, np.inf, "spatial"))
     ds.attrs["tol"] = tol
+    ds.attrs["spatial_reference_method"] = reference or reference_method(scene)
+    ds.attrs["reference_max_beads"] = -1 if reference_max_beads is None else reference_max_beads
     return _complete(ds)
 
 
@@ -458,6 +547,7 @@ def stiffness_study(
     say = progress or (lambda msg: None)
     steps = np.full((len(mubars), len(methods)), -1, dtype=np.int64)
     walls = np.full((len(mubars), len(methods)), np.nan)
+    cpus = np.full((len(mubars), len(methods)), np.nan)
     for i, mu in enumerate(mubars):
         sc = scene.at_point(mubar=mu)
         y0 = buckled_state(sc, warm_periods).ravel()
@@ -472,6 +562,7 @@ def stiffness_study(
             if run.status == STATUS_OK:
                 steps[i, j] = run.counters["n_steps"]
                 walls[i, j] = run.wall_s
+                cpus[i, j] = run.cpu_s
             say(f"mubar {mu:.3g} {name:12s}: {steps[i, j]} steps, {walls[i, j] * 1e3:.2f} ms")
     ds = xr.Dataset(
         {
@@ -484,6 +575,11 @@ def stiffness_study(
                 ("mubar", "method"),
                 walls,
                 {"units": "s", "long_name": "wall time per period"},
+            ),
+            "cpu_time": (
+                ("mubar", "method"),
+                cpus,
+                {"units": "s", "long_name": "CPU time per period"},
             ),
         },
         coords={"mubar": np.asarray(mubars, dtype=float), "method": list(methods)},
@@ -545,12 +641,16 @@ def run_study(
             progress=progress,
         )
     if study == "spatial":
+        max_ref = spec.get("reference_max_beads")
         return spatial_study(
             base.at_point(spec["mubar"], spec["sigma"]),
             [int(n) for n in spec["n_beads"]],
             float(spec["tol"]),
             methods=spec.get("methods"),
             repeats=int(spec["repeats"]),
+            reference=spec.get("reference"),
+            reference_max_beads=None if max_ref is None else int(max_ref),
+            fit_min_beads=int(spec.get("fit_min_beads", 64)),
             progress=progress,
         )
     return stiffness_study(

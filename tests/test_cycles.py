@@ -1028,7 +1028,7 @@ def test_cycle_search_of_a_run_made_with_ndf_maps_with_rodas4(tmp_path):
     a, b = read_dataset(extended), read_dataset(longer)
     assert a.attrs["cycles.n_strobes"] == b.attrs["cycles.n_strobes"] == 11 - 2
     from filsim.io import read_run
-    from filsim.workflow import extended_positions
+    from filsim.strobe import extended_positions
 
     joined = extended_positions(read_run(run_path), 4, progress=False)
     # the period ends themselves (measured 9e-14 apart): the closest returns computed from

@@ -5,9 +5,7 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-import numpy as np
 import pytest
-import xarray as xr
 import yaml
 
 from filsim.report import pages
@@ -80,7 +78,7 @@ def test_figure_page_embeds_the_image_below_its_caption(tmp_path):
 
 def test_caption_renders_with_the_config():
     text = pages.render_caption(CAPTIONS / "fig2a.rst", _config("smoke.yaml"))
-    assert "{{" not in text and "10 periods long" in text
+    assert "{{" not in text and "the base run (10 periods" in text
 
 
 def test_snapshot_copies_tables_with_provenance(tmp_path):

@@ -588,10 +588,8 @@ def setup_sketch_figure(run: xr.Dataset):
     fig.tight_layout()
     return fig
 
-
     fig.tight_layout()
     return fig
-
 
     fig.tight_layout()
     return fig

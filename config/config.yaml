@@ -121,10 +121,19 @@ bench:
     budget_s: 200         # skip a method whose probed cost per period exceeds this [s]
   spatial:                # Theta(T) and cost per period against N (d/a kept fixed)
     mubar: 3.35e+4
-    n_beads: [32, 64, 128, 256, 512, 1024]
-    methods: [rodas4, ndf, cvode]
+    n_beads: [32, 64, 128, 256, 512, 1024, 2048, 4096]
+    methods: [ndf, rodas4, cvode]
     tol: 1.0e-6
     repeats: 3
+    reference_max_beads: 1024   # the rodas4 reference at 1e-11 costs ~1 s per period at N = 1024
+    fit_min_beads: 64           # cost exponent fitted from here up
+  profile:                # where a step's time goes: each kernel alone against one period
+    mubar: 3.35e+5
+    tol: 1.0e-6
+    method: ndf
+    warm_periods: 3       # from the buckled state
+    repeats: 5
+    loops: 2000           # calls per timing loop of each kernel
   stiffness:              # steps per period against mubar
     mubar: [1.256e+4, 3.35e+4, 1.0e+5, 3.35e+5, 1.0e+6, 3.35e+6, 1.0e+7, 3.35e+7]
     methods: [rodas4, ndf, rodas3, cvode, cash_karp]

@@ -35,6 +35,7 @@ phase_grid:
   mubar: {start: 3.35e+4, stop: 3.35e+5, max_step: 1.0}   # the grid's two values
   sigma: [1.0]
   periods: 10
+  lyapunov_periods: 0
   integrator: {method: ndf, rtol: 1.0e-5, atol: 1.0e-5}
   variants:               # merged over config.yaml's (tight and noise stay)
     coarse: {n_beads: 8}
@@ -72,6 +73,14 @@ bench:
     methods: [rodas4, ndf]
     tol: 1.0e-5
     repeats: 1
+    reference_max_beads: null
+    fit_min_beads: 8
+  profile:
+    mubar: 3.35e+5
+    tol: 1.0e-5
+    warm_periods: 1
+    repeats: 1
+    loops: 20
   stiffness:
     mubar: [3.35e+4, 3.35e+5]
     methods: [rodas4, ndf, cash_karp]

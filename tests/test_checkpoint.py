@@ -60,7 +60,7 @@ def test_resume_is_bitwise_identical(scene, tmp_path, monkeypatch):
     assert not ckpt.exists()
 
 
-@pytest.mark.parametrize("method", ["rodas4", "ndf"])
+@pytest.mark.parametrize("method", ["rodas4", "ndf", "auto"])
 def test_sampled_resume_is_bitwise_identical(scene, tmp_path, monkeypatch, method):
     """Four samples per period: the NDF's history goes on from sample to sample and into
     the checkpoint, so the resumed run repeats the uninterrupted one to the bit."""

@@ -428,6 +428,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "bifurcation_zoom": 1,
         "bifurcation_figure": 1,
         "theta_return_map_figure": 1,
+        "branch_figure": 1,  # drawn over fig. 4's Theta, which the labels' tolerance sets
         "tolerance_study": 1,
         "drag_comparison": 1,
         "drag_comparison_figure": 1,

@@ -193,7 +193,7 @@ def _add_bench(sub) -> None:
             "--scene sets the base scene. Wall times are medians after compilation."
         ),
     )
-    p.add_argument("study", choices=["work_precision", "spatial", "stiffness"])
+    p.add_argument("study", choices=["work_precision", "spatial", "stiffness", "profile"])
     p.add_argument("--spec", required=True, metavar="FILE", help="YAML spec of the study")
     p.add_argument("--scene", metavar="FILE", help="base scene YAML (default: paper defaults)")
     p.add_argument("-o", "--output", required=True, metavar="OUT.nc", help="NetCDF to write")
@@ -205,7 +205,13 @@ def _cmd_bench(args) -> int:
     import yaml
 
     from .io import write_dataset
-    from .report.figures import save_figure, spatial_figure, stiffness_figure, work_precision_figure
+    from .report.figures import (
+        profile_figure,
+        save_figure,
+        spatial_figure,
+        stiffness_figure,
+        work_precision_figure,
+    )
     from .studies.bench import run_study
 
     spec_path = Path(args.spec)
@@ -221,6 +227,7 @@ def _cmd_bench(args) -> int:
             "work_precision": work_precision_figure,
             "spatial": spatial_figure,
             "stiffness": stiffness_figure,
+            "profile": profile_figure,
         }[args.study]
         save_figure(figure(ds), args.figure)
     return 0

@@ -9,7 +9,7 @@ rule bench:
     benchmark:
         "results/benchmarks/bench/{study}.tsv"
     wildcard_constraints:
-        study="work_precision|spatial|stiffness",
+        study="work_precision|spatial|stiffness|profile",
     conda:
         "../envs/filsim.yaml"
     threads: 1
@@ -41,3 +41,21 @@ rule bench_figure:
         study="{study}",
     script:
         "../scripts/bench_figure.py"
+
+
+rule profile_table:
+    input:
+        "results/bench/profile.nc",
+    output:
+        csv="results/tables/step_profile.csv",
+        md="results/tables/step_profile.md",
+    log:
+        "results/logs/profile_table.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/profile_table.py"

@@ -138,11 +138,11 @@ def get_final_output():
         "results/figures/bench/{study}.{ext}",
         study=[
             s
-            for s in ("work_precision", "spatial", "stiffness")
+            for s in ("work_precision", "spatial", "stiffness", "profile")
             if s in config["bench"]
         ],
         ext=["png", "pdf"],
-    )
+    ) + (["results/tables/step_profile.csv"] if "profile" in config["bench"] else [])
     figures = expand(
         "results/figures/{name}.{ext}",
         name=[
@@ -329,6 +329,17 @@ publish_table(
     "mixing_summary.rst",
     md="results/tables/mixing_summary.md",
 )
+
+if "profile" in config["bench"]:
+    publish_table(
+        "step_profile",
+        "results/tables/step_profile.csv",
+        "Where an implicit step's time goes: each kernel alone against one period",
+        "accuracy",
+        "Step profile",
+        "step_profile.rst",
+        md="results/tables/step_profile.md",
+    )
 
 
 # The phase grid (fig. 2A), its tolerance study and fig. 4's runs.

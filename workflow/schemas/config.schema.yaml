@@ -465,7 +465,35 @@ properties:
           methods: {type: array, minItems: 1, items: {type: string}}
           tol: {type: number, exclusiveMinimum: 0}
           repeats: {type: integer, minimum: 1, default: 3}
+          reference:
+            description: method of the tight reference runs (null - rodas4, ros34pw2 for non-local drag)
+            type: [string, "null"]
+            default: null
+          reference_max_beads:
+            description: no reference (and no error) above this N; null - every N
+            type: [integer, "null"]
+            minimum: 3
+            default: null
+          fit_min_beads:
+            description: the cost exponent is fitted from this N up
+            type: integer
+            minimum: 3
+            default: 64
         required: [mubar, n_beads, tol]
+      profile:
+        description: where a step's time goes (filsim.studies.profile)
+        type: object
+        additionalProperties: false
+        properties:
+          mubar: {type: number, exclusiveMinimum: 0}
+          sigma: {type: number, exclusiveMinimum: 0, default: 1.0}
+          n_beads: {type: integer, minimum: 3}
+          tol: {type: number, exclusiveMinimum: 0}
+          method: {type: string, default: ndf}
+          warm_periods: {type: integer, minimum: 0, default: 3}
+          repeats: {type: integer, minimum: 1, default: 5}
+          loops: {type: integer, minimum: 1, default: 2000}
+        required: [mubar, tol]
       stiffness:
         type: object
         additionalProperties: false

@@ -2,6 +2,7 @@
 
 from filsim.io import read_dataset
 from filsim.report.figures import (
+    profile_figure,
     save_figure,
     spatial_figure,
     stiffness_figure,
@@ -13,6 +14,7 @@ FIGURES = {
     "work_precision": work_precision_figure,
     "spatial": spatial_figure,
     "stiffness": stiffness_figure,
+    "profile": profile_figure,
 }
 
 

@@ -219,6 +219,46 @@ def stiffness_figure(ds: xr.Dataset):
     return fig
 
 
+def profile_figure(ds: xr.Dataset):
+    """Where a period's CPU time goes (the step profile): left, ms per period in each
+    kernel a step calls and in the rest of the step; right, each kernel's time per call,
+    the block kernels beside the banded ones they replaced."""
+    names = [str(c) for c in ds["component"].values]
+    used = [c for c in names if np.isfinite(float(ds["calls_per_period"].sel(component=c)))]
+    fig, (ax_p, ax_c) = plt.subplots(1, 2, figsize=(11, 3.8))
+    labels = [*used, "step control"]
+    values = [float(ds["time_per_period"].sel(component=c)) for c in used]
+    values.append(float(ds["step_control_per_period"]))
+    ax_p.barh(labels, values, color=["tab:blue"] * len(used) + ["tab:gray"])
+    total = float(ds["cpu_time_per_period"])
+    for k, v in enumerate(values):
+        ax_p.text(v, k, f" {v:.2f} ms ({v / total:.0%})", va="center", fontsize=8)
+    ax_p.set_xlabel("CPU time per period [ms]")
+    ax_p.set_title(
+        f"{ds.attrs['profile.method']} at tol {float(ds.attrs['profile.tol']):g}: "
+        f"{total:.2f} ms per period, {float(ds['time_per_attempt']):.1f} us per attempt",
+        fontsize=9,
+    )
+    ax_p.invert_yaxis()
+    ax_p.set_xlim(0, max(values) * 1.45)
+    per_call = [float(ds["time_per_call"].sel(component=c)) for c in names]
+    colours = ["tab:blue" if c in used else "tab:orange" for c in names]
+    ax_c.barh(names, per_call, color=colours)
+    for k, v in enumerate(per_call):
+        ax_c.text(v, k, f" {v:.2f}", va="center", fontsize=8)
+    ax_c.set_xlabel("CPU time per call, alone [us] (orange: the banded kernels replaced)")
+    ax_c.invert_yaxis()
+    ax_c.set_xlim(0, max(per_call) * 1.3)
+    a = ds.attrs
+    fig.suptitle(
+        rf"where a step's time goes: $\bar\mu$ = {float(a['base.derived.mubar']):.3g}, "
+        rf"$\sigma$ = {float(a['base.flow.sigma']):g}, N = {int(a['base.filament.n_beads'])}",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
+
+
 PHASE_STYLE = {
     # phase: (marker, colour, label); the paper's markers (fig. 2A's legend)
     "straight": ("o", "0.35", "straight"),

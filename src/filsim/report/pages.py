@@ -251,6 +251,7 @@ BENCH_TITLES = {
     "work_precision": "work-precision: error against cost, per integrator",
     "spatial": "spatial: cost and error against N",
     "stiffness": "stiffness: steps per period against mubar",
+    "profile": "profile: where a step's time goes",
 }
 
 

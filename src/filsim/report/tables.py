@@ -135,16 +135,23 @@ def write_table2(cycle_files, csv_path, tex_path) -> dict:
 # residual 2e-2, minimal periods not checked); True marks the cells the paper
 # stars (chaotic dynamics, only short orbits found so far).
 PAPER_TABLE2: dict[tuple[float, float], tuple[tuple[int, ...], bool]] = {
-    (3.35e4, 0.75): ((1,), False), (3.35e4, 1.0): ((1,), False), (3.35e4, 1.25): ((1,), False),
-    (4.47e4, 0.75): ((1,), False), (4.47e4, 1.0): ((1,), False), (4.47e4, 1.25): ((1,), False),
-    (6.67e4, 0.75): ((1, 16), False), (6.67e4, 1.0): ((1,), False), (6.67e4, 1.25): ((1,), False),
+    (3.35e4, 0.75): ((1,), False),
+    (3.35e4, 1.0): ((1,), False),
+    (3.35e4, 1.25): ((1,), False),
+    (4.47e4, 0.75): ((1,), False),
+    (4.47e4, 1.0): ((1,), False),
+    (4.47e4, 1.25): ((1,), False),
+    (6.67e4, 0.75): ((1, 16), False),
+    (6.67e4, 1.0): ((1,), False),
+    (6.67e4, 1.25): ((1,), False),
     (9.57e4, 0.75): ((1, 4, 20, 22, 23, 27), False),
     (9.57e4, 1.0): ((2, 4, 11), False),
     (9.57e4, 1.25): ((1, 2, 3, 12, 13, 24, 25), False),
     (1.67e5, 0.75): ((1, 2, 10, 14, 33), False),
     (1.67e5, 1.0): ((1, 2, 3), False),
     (1.67e5, 1.25): ((1, 2), False),
-    (2.23e5, 0.75): ((1, 2), False), (2.23e5, 1.0): ((1, 2, 3), False),
+    (2.23e5, 0.75): ((1, 2), False),
+    (2.23e5, 1.0): ((1, 2, 3), False),
     (2.23e5, 1.25): ((1, 2), False),
     (3.35e5, 0.75): ((1, 2, 3, 4, 5, 7, 9, 10, 15, 19, 22, 23, 31), False),
     (3.35e5, 1.0): ((1, 2), False),
@@ -155,19 +162,28 @@ PAPER_TABLE2: dict[tuple[float, float], tuple[tuple[int, ...], bool]] = {
     (6.70e5, 0.75): ((1, 2, 5, 7, 12, 25, 32, 41, 47, 50, 68, 76, 85, 100, 104), False),
     (6.70e5, 1.0): ((1,), False),
     (6.70e5, 1.25): ((1, 2), False),
-    (9.57e5, 0.75): ((1, 126), False), (9.57e5, 1.0): ((1, 4, 9), False),
+    (9.57e5, 0.75): ((1, 126), False),
+    (9.57e5, 1.0): ((1, 4, 9), False),
     (9.57e5, 1.25): ((1, 2), False),
     (1.67e6, 0.75): ((1, 50, 54, 62, 65, 66, 70, 80, 86, 108, 132), False),
     (1.67e6, 1.0): ((1, 2, 3, 4, 5, 7, 9, 22, 44), False),
     (1.67e6, 1.25): ((1,), False),
-    (2.23e6, 0.75): ((1, 11, 12, 28), False), (2.23e6, 1.0): ((1, 2, 45), False),
+    (2.23e6, 0.75): ((1, 11, 12, 28), False),
+    (2.23e6, 1.0): ((1, 2, 45), False),
     (2.23e6, 1.25): ((1,), False),
-    (3.34e6, 0.75): ((1, 2, 4, 32), False), (3.34e6, 1.0): ((1, 4), False),
+    (3.34e6, 0.75): ((1, 2, 4, 32), False),
+    (3.34e6, 1.0): ((1, 4), False),
     (3.34e6, 1.25): ((1,), False),
-    (6.67e6, 0.75): ((1,), True), (6.67e6, 1.0): ((1, 17), False), (6.67e6, 1.25): ((1,), False),
-    (1.67e7, 0.75): ((1,), True), (1.67e7, 1.0): ((1,), True), (1.67e7, 1.25): ((1,), True),
-    (3.35e7, 0.75): ((1,), True), (3.35e7, 1.0): ((1,), True), (3.35e7, 1.25): ((1,), True),
-}  # fmt: skip
+    (6.67e6, 0.75): ((1,), True),
+    (6.67e6, 1.0): ((1, 17), False),
+    (6.67e6, 1.25): ((1,), False),
+    (1.67e7, 0.75): ((1,), True),
+    (1.67e7, 1.0): ((1,), True),
+    (1.67e7, 1.25): ((1,), True),
+    (3.35e7, 0.75): ((1,), True),
+    (3.35e7, 1.0): ((1,), True),
+    (3.35e7, 1.25): ((1,), True),
+}
 
 
 def _paper_cell(mubar: float, sigma: float):
@@ -605,3 +621,79 @@ def phase_label(code: float, period: float) -> str:
         return "failed"
     name = PHASES[int(code)]
     return f"{name}-{int(period)}" if name == "periodic" else name
+
+
+def write_profile_table(profile_path, csv_path, md_path) -> list[dict]:
+    """The step profile (:func:`filsim.studies.profile.step_profile`'s file) as CSV and Markdown.
+
+    One row per kernel (its time per call alone [us], calls per step attempt, ms per
+    period and share of the period), then the rest of the step (step control) and the
+    whole period. Returns the rows.
+    """
+    ds = read_dataset(profile_path)
+    total = float(ds["cpu_time_per_period"])
+    rows = []
+    for c in ds["component"].values:
+        row = ds.sel(component=c)
+        calls = float(row["calls_per_attempt"])
+        used = np.isfinite(calls)
+        rows.append(
+            {
+                "kernel": str(c),
+                "what": str(row["component_name"].values),
+                "us_per_call": f"{float(row['time_per_call']):.3g}",
+                "calls_per_attempt": f"{calls:.3g}" if used else "-",
+                "ms_per_period": f"{float(row['time_per_period']):.3g}" if used else "-",
+                "share": f"{float(row['share_of_period']):.2f}" if used else "-",
+            }
+        )
+    control = float(ds["step_control_per_period"])
+    rows.append(
+        {
+            "kernel": "step_control",
+            "what": "the rest of the step: predictor, Newton's vector "
+            "work, error norms, step and order control, history",
+            "us_per_call": "-",
+            "calls_per_attempt": "-",
+            "ms_per_period": f"{control:.3g}",
+            "share": f"{control / total:.2f}",
+        }
+    )
+    rows.append(
+        {
+            "kernel": "period",
+            "what": "one period (median CPU time)",
+            "us_per_call": "-",
+            "calls_per_attempt": "-",
+            "ms_per_period": f"{total:.3g}",
+            "share": "1.00",
+        }
+    )
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    _atomic_text(csv_path, buf.getvalue())
+    a = ds.attrs
+    lines = [
+        "# Where a step's time goes",
+        "",
+        f"From `{profile_path}`: {a['profile.method']} at rtol = atol = {a['profile.tol']:g}, "
+        f"mubar {float(a['base.derived.mubar']):.3g}, sigma {float(a['base.flow.sigma']):g}, "
+        f"N = {int(a['base.filament.n_beads'])}, one period from the state after "
+        f"{int(a['profile.warm_periods'])} periods: {int(ds['period_n_steps'])} steps and "
+        f"{int(ds['period_n_rejected'])} rejected, {float(ds['time_per_attempt']):.1f} us per "
+        "attempt. Each kernel is timed alone (CPU time of one call, median of "
+        f"{a['repeats']} loops of {int(a['profile.loops'])} calls); its share is its calls "
+        "times that time over the period's CPU time, the rest of the step is what is left.",
+        "",
+        "| kernel | us per call | calls per attempt | ms per period | share |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['what']} | {r['us_per_call']} | {r['calls_per_attempt']} | "
+            f"{r['ms_per_period']} | {r['share']} |"
+        )
+    _atomic_text(md_path, "\n".join(lines) + "\n")
+    return rows

@@ -34,18 +34,17 @@ import xarray as xr
 from ..initial import initial_positions
 from ..integrate import COUNTER_NAMES, N_COUNTERS, STATUS_OK, Method, get_method
 from ..scene import NONLOCAL_METHODS, Scene
-from ..simulate import simulate
-
-REFERENCE_METHOD = "rodas4"
-REFERENCE_TOL = 1e-11
-# Non-local drag: the W-method stays third order with an approximate Jacobian,
-# whereas rodas4 would lose its order (it assumes the exact one).
-NONLOCAL_REFERENCE_METHOD = "ros34pw2"
-
-
-def reference_method(scene: Scene) -> str:
-    """The method of the tight reference run for ``scene`` (depends on its drag)."""
-    return NONLOCAL_REFERENCE_METHOD if scene.fluid.drag == "rotne_prager" else REFERENCE_METHOD
+from ._common import (  # noqa: F401  (part of this module's interface)
+    COORDINATES,
+    NONLOCAL_REFERENCE_METHOD,
+    REFERENCE_METHOD,
+    REFERENCE_TOL,
+    STUDY_SUMMARIES,
+    _bench_attrs,
+    _complete,
+    buckled_state,
+    reference_method,
+)
 
 
 def method_allowed(name: str, scene: Scene) -> bool:
@@ -171,22 +170,6 @@ def integrate_to(
         cpu_s=float(np.median(cpus)),
         cpu_min_s=float(np.min(cpus)),
     )
-
-
-def buckled_state(scene: Scene, warm_periods: int) -> np.ndarray:
-    """State (N, dim) at a period end after ``warm_periods`` tight-tolerance periods."""
-    if warm_periods == 0:
-        return initial_positions(scene)
-    warm = scene.replace(
-        {
-            "record.periods": warm_periods,
-            "record.observables": [],
-            "integrator.method": reference_method(scene),
-            "integrator.rtol": 1e-9,
-            "integrator.atol": 1e-9,
-        }
-    )
-    return simulate(warm, initial_positions(scene)).strobe_positions[-1]
 
 
 def amplification(scene: Scene, y0: np.ndarray, size: float = 1e-8, seed: int = 0) -> dict:
@@ -368,52 +351,6 @@ def work_precision(
     return _complete(ds)
 
 
-STUDY_SUMMARIES = {
-    "work_precision": "Error against wall time per period for every integrator and tolerance, "
-    "on the cases of the study, with the integrators' counters.",
-    "spatial": "Theta, errors and cost per period against the number of beads N, per "
-    "integrator, at one tolerance.",
-    "stiffness": "Steps and wall time per period against mubar, per integrator, at one tolerance.",
-}
-
-# long names of the studies' coordinates
-COORDINATES = {
-    "case": "benchmark case",
-    "method": "integrator",
-    "tol": "rtol = atol",
-    "mubar": "elasto-viscous number mubar",
-    "n_beads": "number of beads N",
-    "drag": "drag model",
-    "reference_method": "integrator of the reference solution",
-    "warm_periods": "periods integrated before the measured one",
-}
-
-
-def _complete(ds: xr.Dataset) -> xr.Dataset:
-    from ..io import complete_cf
-
-    return complete_cf(ds, COORDINATES)
-
-
-def _bench_attrs(scenes: dict[str, Scene], repeats: int, budget_s: float, study: str):
-    from ..io import file_attrs, netcdf_attrs, scene_attrs
-
-    first = next(iter(scenes.values()))
-    attrs = file_attrs(f"filsim benchmark: {study.replace('_', '-')} study", STUDY_SUMMARIES[study])
-    attrs.update({f"base.{k}": v for k, v in scene_attrs(first).items() if k != "scene_yaml"})
-    attrs.update(
-        {
-            "reference_method": (
-                f"{REFERENCE_METHOD} (local drag), {NONLOCAL_REFERENCE_METHOD} (rotne_prager)"
-            ),
-            "reference_tol": REFERENCE_TOL,
-            "repeats": repeats,
-            "budget_s": budget_s,
-        }
-    )
-    return netcdf_attrs(attrs)
-
-
 def spatial_study(
     scene: Scene,
     n_beads: Sequence[int],
@@ -590,15 +527,28 @@ def stiffness_study(
     return _complete(ds)
 
 
-STUDIES = ("work_precision", "spatial", "stiffness")
+STUDIES = ("work_precision", "spatial", "stiffness", "profile")
 
 # Settings a study spec may leave out (the workflow's `bench` section, whose schema
 # states the same defaults). Every study runs at its own sigma, 1 unless it says.
 BENCH_DEFAULTS: dict[str, dict[str, Any]] = {
     "work_precision": {"repeats": 3, "budget_s": 60},
     "case": {"sigma": 1.0, "warm_periods": 0, "drag": "local"},
-    "spatial": {"sigma": 1.0, "repeats": 3},
+    "spatial": {
+        "sigma": 1.0,
+        "repeats": 3,
+        "reference": None,
+        "reference_max_beads": None,
+        "fit_min_beads": 64,
+    },
     "stiffness": {"sigma": 1.0, "warm_periods": 3, "budget_s": 60},
+    "profile": {
+        "sigma": 1.0,
+        "method": "ndf",
+        "warm_periods": 3,
+        "repeats": 5,
+        "loops": 2000,
+    },
 }
 
 
@@ -652,6 +602,20 @@ def run_study(
             reference_max_beads=None if max_ref is None else int(max_ref),
             fit_min_beads=int(spec.get("fit_min_beads", 64)),
             progress=progress,
+        )
+    if study == "profile":
+        from .profile import step_profile
+
+        scene = base
+        if spec.get("n_beads"):
+            scene = scene.at_resolution(int(spec["n_beads"]))
+        return step_profile(
+            scene.at_point(spec["mubar"], spec["sigma"]),
+            float(spec["tol"]),
+            method=spec["method"],
+            warm_periods=int(spec["warm_periods"]),
+            repeats=int(spec["repeats"]),
+            loops=int(spec["loops"]),
         )
     return stiffness_study(
         base.at_point(sigma=spec["sigma"]),

@@ -24,7 +24,7 @@ scene:
       noise: 0.0          # Gaussian noise std relative to L (seeded)
       seed: 0
   integrator:
-    method: rodas4        # see `filsim methods`
+    method: auto          # the fastest accurate method for the scene (`filsim methods`)
     rtol: 1.0e-6          # relative tolerance
     atol: 1.0e-6          # absolute tolerance [length]
 

@@ -11,7 +11,7 @@ scene:
     perturbation:
       amplitude: 1.0e-3
   integrator:
-    method: rodas4
+    method: auto
     rtol: 1.0e-5
     atol: 1.0e-5
 

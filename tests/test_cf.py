@@ -141,3 +141,10 @@ def test_tracers_files(tmp_path):
 def test_bench_file(scene, tmp_path):
     ds = stiffness_study(scene, [3.0e4], ["rodas4"], 1e-5, warm_periods=0, budget_s=10.0)
     _no_errors(_written(ds, tmp_path, "stiffness.nc"))
+
+
+def test_profile_file(scene, tmp_path):
+    from filsim.studies.profile import step_profile
+
+    ds = step_profile(scene, 1e-5, warm_periods=0, repeats=1, loops=5)
+    _no_errors(_written(ds, tmp_path, "profile.nc"))

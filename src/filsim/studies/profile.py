@@ -250,7 +250,11 @@ def step_profile(
         },
         coords={
             "component": names,
-            "component_name": ("component", [COMPONENT_NAMES[c] for c in names]),
+            "component_name": (
+                "component",
+                [COMPONENT_NAMES[c] for c in names],
+                {"long_name": "what the kernel computes"},
+            ),
         },
     )
     ds["cpu_time_per_period"] = (

@@ -1,11 +1,11 @@
 filsim_version: 0.1.0
-git_revision: 5b10b526ef990092e7f8ecef483f87fb47e1b8cb
+git_revision: 7885cc97ab2e78d1513c0ee5de476143ff91f27a
 python_version: 3.11.7
 numpy_version: 2.4.6
 numba_version: 0.68.1
 scipy_version: 1.17.1
 xarray_version: 2026.9.0
-created_utc: '2026-12-17T21:36:56+00:00'
+created_utc: '2026-12-17T23:03:20+00:00'
 host: vm
 configfiles:
 - config/config.yaml
@@ -14,17 +14,18 @@ tables:
   table1_parameters:
     title: 'Table I: parameters of the simulation'
     source: results/tables/table1_parameters.csv
-    sha256: 0a0ecf3f38b4805adf01d36a04aa5a1bece35d91398c1aa6d2f5f7cce84e9a04
+    sha256: 14b815a5af577c46971027eff47f3613edd6f48b876c3b5802852fa0ec807876
     rows: 12
-  phases:
-    title: Phase of each grid point (fig. 2A) with its evidence
-    source: results/tables/phases.csv
-    sha256: a172a384b81accd9c97f124bdb771f5f4b0a27c835784274d9edab3d4338a24f
+  phase_robustness:
+    title: 'Phase of each grid point (fig. 2A): the consensus and every robustness
+      run''s label'
+    source: results/tables/phase_robustness.csv
+    sha256: 3b2eb58317efcb51efb32fdb6a332925971ffd536114e5ec5ecfbb670fc42643
     rows: 2
   drag_comparison:
     title: Phases with local and with Rotne-Prager drag
     source: results/tables/drag_comparison.csv
-    sha256: 949a87f7ec23c96169523d213c380acf497b130d0d5f90f82b8c75adb638a764
+    sha256: 2501693081fb25518e18f8b01e6d6b8d38a8c55947a4399271a67810da0f7344
     rows: 1
   table2_cycles:
     title: 'Table II: periods of the converged cycles of the stroboscopic map'
@@ -39,17 +40,28 @@ tables:
   table2_entries:
     title: Table II entry by entry, each with its class and evidence
     source: results/tables/table2_entries.csv
-    sha256: 0bd9a83993f20620363be91787f0b70791a2b62a967ef74334d69538e326295e
+    sha256: d36e889922b3135bebea0ab294830a8389cad117e11f7c79af1e5ac1e0c6a366
     rows: 3
   table2_vs_paper:
     title: Table II against the paper's, cell by cell
     source: results/tables/table2_vs_paper.csv
-    sha256: eb0264fca062fe2518b99292aa84d558ff0765c57a796c56df8a4a60593ee29e
+    sha256: f5b995ce52e84efd988ed744b10101ff1bd8c52536d9a589a04982d79609e5ae
     rows: 2
+  mixing_summary:
+    title: 'Mixing: the MSD slope, the tails and the window''s state beside the paper''s
+      claims'
+    source: results/tables/mixing_summary.csv
+    sha256: 94141a85e6112b2d079c430559d38014fdd8e8c92bfdb8b0a1efa93dffab218d
+    rows: 24
+  step_profile:
+    title: 'Where an implicit step''s time goes: each kernel alone against one period'
+    source: results/tables/step_profile.csv
+    sha256: b4bb80a277ce9395083e9c7bc1579c75ce834908a9539b6ae01ff48be05ad4ce
+    rows: 9
   claims:
     title: The paper's claims, one by one
     source: results/claims.csv
-    sha256: bdd60db3476a60aeb187d07a9df5e44fe305a49b960ca610b6af4e8498f6997e
+    sha256: d202756129bf01eacf9047c9f4c0f88f95f7eb72c634d84a5ee1965683ab0d78
     rows: 28
 config:
   scene:
@@ -67,7 +79,7 @@ config:
         seed: 0
       kind: straight
     integrator:
-      method: rodas4
+      method: auto
       rtol: 1.0e-05
       atol: 1.0e-05
     fluid:
@@ -94,13 +106,54 @@ config:
   theta_map:
     sigma: 1.0
     mubar: 335000.0
+  phase_grid:
+    mubar:
+      start: 33500.0
+      stop: 335000.0
+      max_step: 1.0
+    sigma:
+    - 1.0
+    periods: 10
+    lyapunov_periods: 0
+    integrator:
+      method: ndf
+      rtol: 1.0e-05
+      atol: 1.0e-05
+    variants:
+      coarse:
+        n_beads: 8
+      fine:
+        n_beads: 32
+      tight:
+        tol_factor: 0.1
+      noise:
+        set:
+          initial.perturbation.noise: 1.0e-05
+          initial.perturbation.seed: 1
+    tolerance_study:
+      tolerances:
+      - 0.0001
+      - 1.0e-05
+      points:
+      - sigma: 1.0
+        mubar: 33500.0
+      theta_target: 0.001
+    long_factor: 2
   bifurcation:
     sigma: 1.0
     mubar:
       start: 33500.0
       stop: 335000.0
-      num: 3
+      num: 2
+    zoom:
+      start: 33500.0
+      stop: 335000.0
+      num: 2
+    window:
+      period: 1
+      near: 33500.0
     keep: 4
+    return_maps: 2
   figures:
     max_shapes: 3
   bench:
@@ -141,6 +194,17 @@ config:
       - ndf
       tol: 1.0e-05
       repeats: 1
+      reference_max_beads: null
+      fit_min_beads: 8
+      sigma: 1.0
+      reference: null
+    profile:
+      mubar: 335000.0
+      tol: 1.0e-05
+      warm_periods: 1
+      repeats: 1
+      loops: 20
+      method: ndf
       sigma: 1.0
     stiffness:
       mubar:
@@ -161,8 +225,34 @@ config:
     periods: 3
     n_rings: 2
     per_ring: 8
-    n_boot: 20
-    snapshot_period: 2
+    n_groups: 4
+    n_blocks: 1
+    tail_k_min: 5
+    gof_samples: 5
+    state_block_periods: 1
+    snapshot_periods:
+    - 1
+    - 2
+    bench:
+      periods: 1
+      warm_periods: 0
+      velocity_repeats: 2
+      cases:
+      - controller: standard
+        substep_fraction: 0.0
+        threads: 1
+      - controller: predictive
+        substep_fraction: 0.0
+        threads: 1
+      - controller: standard
+        substep_fraction: 0.01
+        threads: 1
+      - controller: predictive
+        substep_fraction: 0.01
+        threads: 1
+      - controller: predictive
+        substep_fraction: 0.01
+        threads: 2
     initial: null
     r_min: 0.01
     r_max: 0.16
@@ -170,10 +260,11 @@ config:
     rtol: 1.0e-06
     atol: 1.0e-08
     norm: max
-    msd_q_min: null
-    msd_q_max: null
-    tail_fraction: 0.1
+    controller: predictive
+    substep_fraction: 0.01
+    lyapunov: true
     seed: 0
+    confidence: 0.95
   cycles:
     search:
       transient: 4
@@ -216,6 +307,22 @@ config:
       rtol: 1.0e-10
       tol: 1.0e-09
       steps_per_period: 1
+    branches:
+      max_points: 5
+      steps_per_period: 4
+      n_shoot: 4
+      step: 0.02
+      max_step: 0.1
+      locate_tol: 0.001
+      switch_doublings: 1
+      rtol: 1.0e-10
+      tol: 1.0e-09
+      max_iter: 20
+      min_step: 0.0001
+      max_turn: 0.3
+      below: 0.5
+      above: 0.0
+      duplicate_tol: 1.0e-06
   drag_comparison:
     n_beads: 12
     periods: 6

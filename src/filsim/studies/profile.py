@@ -146,9 +146,9 @@ def step_profile(
     n = y0.size
     n_beads, dim = n // 2, 2
 
-    # the period, timed as a run takes it
+    # the period, timed as a run takes it (after one untimed pass that loads the kernels)
     cpus, counters = [], None
-    for _ in range(max(repeats, 1)):
+    for k in range(max(repeats, 1) + 1):
         y = y0.copy()
         counters = np.zeros(N_COUNTERS, dtype=np.int64)
         extra = (meth.new_history(n),) if meth.new_history else ()
@@ -156,7 +156,8 @@ def step_profile(
         status, _, _ = meth.advance(
             y, 0.0, period, 0.0, tol, tol, fparams, iparams, 50_000_000, counters, *extra
         )
-        cpus.append(time.thread_time() - start)
+        if k:
+            cpus.append(time.thread_time() - start)
         if status != STATUS_OK:
             raise RuntimeError(f"{method} failed on the profiled period (status {status})")
     cpu_period = float(np.median(cpus))

@@ -733,7 +733,7 @@ def test_tangent_map_is_period_map_and_its_derivative(straight_map, rng):
     eps = 1e-3
     fd = (period_map(scene, pos + eps * vec, 2) - period_map(scene, pos - eps * vec, 2)) / (2 * eps)
     assert np.abs(fd - dout).max() <= 1e-6 * np.abs(dout).max()
-    with pytest.raises(ValueError, match="Rosenbrock"):
+    with pytest.raises(ValueError, match="needs one of"):
         tangent_period_map(scene.replace({"integrator.method": "cash_karp"}), pos, vec)
 
 

@@ -32,9 +32,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import shape
-from .integrate import get_method
+from .integrate import bdf, get_method
 from .integrate._common import N_COUNTERS, STATUS_MESSAGES, STATUS_OK
-from .integrate.rosenbrock import TABLEAUS, TANGENT_METHODS, advance_with_tangents
+from .integrate.rosenbrock import TABLEAUS, advance_with_tangents
+from .integrate.rosenbrock import TANGENT_METHODS as ROSENBROCK_TANGENT_METHODS
 from .io import scene_from_dataset
 from .model.jacobian import W_LOCAL
 from .scene import Scene
@@ -296,13 +297,23 @@ def curvature_sequence(run) -> np.ndarray:
 # --------------------------------------------------------------------------
 
 
-def with_tangent_method(scene):
-    """``scene``, or the same scene integrated with rodas4 when its method has no tangent.
+# methods whose period map has exact tangents: the Rosenbrock tableaus and the NDF
+TANGENT_METHODS = (*ROSENBROCK_TANGENT_METHODS, "ndf")
 
-    The tangent equations follow a Rosenbrock scheme; the period map of a run
-    made with another method (ndf, cvode) is the same map, integrated with rodas4.
+
+def with_tangent_method(scene):
+    """``scene``, or the same scene integrated with rodas4 when its method is not a
+    Rosenbrock method with tangents.
+
+    The orbit search needs a map that is smooth to well below its Newton tolerance.
+    The NDF has exact tangents too (:data:`TANGENT_METHODS`), but its map moves by its
+    step-control decisions (the number of steps to the period end, order changes) at
+    about the tolerance: on the straight fixed point at rtol 1e-10 (N = 16) Newton on
+    the NDF's map stalls at a residual of 4.5e-9, where on rodas4's it converges to 4e-12
+    in one iteration (``tests/test_ndf_tangent.py``). So the period map of a run made
+    with another method (ndf, auto, cvode) is the same map, integrated with rodas4.
     """
-    if scene.integrator.method in TANGENT_METHODS:
+    if scene.integrator.method in ROSENBROCK_TANGENT_METHODS:
         return scene
     return scene.replace({"integrator.method": "rodas4"})
 
@@ -324,8 +335,8 @@ def tangent_period_map(
     Parameters
     ----------
     scene
-        As for :func:`filsim.strobe.period_map`; its integrator must be a
-        Rosenbrock method (:data:`TANGENT_METHODS`).
+        As for :func:`filsim.strobe.period_map`; its integrator must be one
+        of :data:`TANGENT_METHODS` (a Rosenbrock method or ``ndf``).
     positions
         Bead positions ``(N, dim)`` at ``t = 0`` [length]; not modified.
     tangents
@@ -350,8 +361,8 @@ def tangent_period_map(
     method = scene.integrator.method
     if method not in TANGENT_METHODS:
         raise ValueError(
-            f"`scene.integrator.method` = {method!r}: tangent integration needs a Rosenbrock "
-            f"method, one of {list(TANGENT_METHODS)}"
+            f"`scene.integrator.method` = {method!r}: tangent integration needs one of "
+            f"{list(TANGENT_METHODS)}"
         )
     n = int(n_periods)
     if n != n_periods or n < 0:
@@ -375,17 +386,34 @@ def tangent_period_map(
     if n > 0:
         fparams, iparams = scene.packed()
         _check_initial_state(positions, fparams, iparams)
-        tab = TABLEAUS[method]
-        arrays = (tab.gamma, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_sum, tab.new_f)
-        times = phase_times(scene.derived().period, n, int(steps_per_period), int(start))
+        m = int(steps_per_period)
+        k0 = int(start)
+        times = phase_times(scene.derived().period, n, m, k0)
         integ = scene.integrator
         h = integ.first_step
         counters = np.zeros(N_COUNTERS, dtype=np.int64)
+        if method == "ndf":
+            history = vdiffs = None
+        else:
+            tab = TABLEAUS[method]
+            arrays = (tab.gamma, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_sum, tab.new_f)
         for k in range(1, n + 1):
-            status, h, t_reached = advance_with_tangents(
-                y, vecs, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams, iparams,
-                integ.max_steps, counters, *arrays, W_LOCAL, 1.0 / tab.error_order,
-            )  # fmt: skip
+            if method == "ndf":
+                # the history (and the tangents' differences) goes on within a period and
+                # restarts at period ends, as in phase_map
+                if history is None or (k0 + k - 1) % m == 0:
+                    history = bdf.new_history(y.size)
+                    vdiffs = bdf.tangent_differences(vecs.shape[0], y.size)
+                status, h, t_reached = bdf.advance(
+                    y, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams, iparams,
+                    integ.max_steps, counters, W_LOCAL, history, 0, vecs, vdiffs,
+                )  # fmt: skip
+            else:
+                status, h, t_reached = advance_with_tangents(
+                    y, vecs, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams,
+                    iparams, integ.max_steps, counters, *arrays, W_LOCAL,
+                    1.0 / tab.error_order,
+                )  # fmt: skip
             if status != STATUS_OK:
                 raise TangentError(
                     f"{STATUS_MESSAGES[int(status)]} at t = {t_reached:.9g} in period {k} "

@@ -32,6 +32,12 @@ $defs:
       picard_basis: {type: integer, minimum: 1}
       extend_periods: {type: integer, minimum: 0}
       periods: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
+      jvp_integrator:
+        description: >
+          method of the Jacobian-vector products' map (ndf: its exact tangent, ~38x
+          cheaper than rodas4's at rtol 1e-10, N = 256); null - the residual map's
+        type: [string, "null"]
+        enum: [ndf, rodas4, rodas3, null]
 type: object
 additionalProperties: false
 properties:
@@ -315,8 +321,8 @@ properties:
           relax_periods: {default: 0}
           divisor_margin: {default: 0.0}
           first_iter: {default: 5}
-          # polish_iter, picard_iter, picard_basis, extend_periods and periods have
-          # no default: left out they are off, and the params of searches made
+          # polish_iter, picard_iter, picard_basis, extend_periods, periods and
+          # jvp_integrator have no default: left out they are off, and the params of searches made
           # before they existed stay unchanged (so those are not rerun)
       points:
         description: per-point search settings laid over `search` (filsim.workflow.cycles_params)

@@ -88,6 +88,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..model.jacobian import W_LOCAL, jacobian_band
 from ..model.rhs import I_DIM, rhs
 from ._common import (
     C_REJECTED,
@@ -103,6 +104,7 @@ from ._common import (
     error_norm,
     min_step,
 )
+from .banded import band_matvec
 from .newton_matrix import FACTOR_BLOCKS, FACTOR_FAILED, assemble_and_factor, solve
 
 MAX_ORDER = 5
@@ -146,6 +148,16 @@ H_ERROR_FAILS = 11  # attempts rejected by the error test
 H_BAND_FACTORS = 12  # factorisations that fell back on the banded LU
 H_ONE_ITERATION = 13  # accepted steps whose Newton iteration stopped after one solve
 H_HEAD = 16
+
+
+def no_tangents(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(vecs, vdiffs)`` for a call of :func:`advance` without tangents (``m = 0``)."""
+    return np.empty((0, n)), np.empty((MAX_ORDER + 3, 0, n))
+
+
+def tangent_differences(m: int, n: int) -> np.ndarray:
+    """The tangents' differences for ``m`` tangents of ``n`` unknowns (see :func:`advance`)."""
+    return np.zeros((MAX_ORDER + 3, m, n))
 
 
 def new_history(n: int) -> np.ndarray:
@@ -272,6 +284,69 @@ def _newton(
 
 
 @njit(cache=True, error_model="numpy")
+def _rescale_tangents(vdiffs, n_vec, order, work, scratch):
+    """Re-sample the tangents' differences with the matrix :func:`rescale_differences` just
+    left in ``work`` (the same linear map as the state's)."""
+    n = vdiffs.shape[2]
+    for v in range(n_vec):
+        for q in range(1, order + 1):
+            row = scratch[q]
+            for i in range(n):
+                row[i] = 0.0
+            for m in range(1, order + 1):
+                coef = work[q, m]
+                for i in range(n):
+                    row[i] += coef * vdiffs[m, v, i]
+        for q in range(1, order + 1):
+            vdiffs[q, v, :] = scratch[q]
+
+
+@njit(cache=True, error_model="numpy")
+def _tangent_step(
+    t_new, y_new, order, inv_c, vdiffs, vecs, fparams, iparams, blocks, jac, row_sums, lu,
+    pivots, row_end, counters, v_pred, v_rhs, n_beads, dim,
+):  # fmt: skip
+    """Move every tangent over the step just accepted (``advance``'s docstring)."""
+    n = y_new.shape[0]
+    half = 3 * dim - 1
+    mode = assemble_and_factor(
+        t_new, y_new, y_new, fparams, iparams, W_LOCAL, inv_c, blocks, jac, row_sums, lu,
+        pivots, row_end, False, counters,
+    )  # fmt: skip
+    if mode == FACTOR_FAILED:
+        return STATUS_SINGULAR
+    jacobian_band(t_new, y_new, fparams, iparams, jac)
+    a_k = ALPHA[order]
+    for v in range(vecs.shape[0]):
+        # predictor and history term of the tangents, as the state's
+        for i in range(n):
+            vp = vdiffs[0, v, i]
+            ps = 0.0
+            for j in range(1, order + 1):
+                w = vdiffs[j, v, i]
+                vp += w
+                ps += GAMMA[j] * w
+            v_pred[i] = vp
+            vecs[v, i] = ps / a_k  # psi_v, for now
+        band_matvec(jac, v_pred, v_rhs, n, half)
+        for i in range(n):
+            v_rhs[i] -= vecs[v, i] * inv_c
+        solve(mode, blocks, lu, pivots, row_end, n_beads, dim, v_rhs, counters)
+        # the differences, as the state's: d_v is the tangent's correction
+        for i in range(n):
+            d = v_rhs[i]
+            vdiffs[order + 2, v, i] = d - vdiffs[order + 1, v, i]
+            vdiffs[order + 1, v, i] = d
+        for j in range(order, 0, -1):
+            for i in range(n):
+                vdiffs[j, v, i] += vdiffs[j + 1, v, i]
+        for i in range(n):
+            vecs[v, i] = v_pred[i] + v_rhs[i]
+            vdiffs[0, v, i] = vecs[v, i]
+    return STATUS_OK
+
+
+@njit(cache=True, error_model="numpy")
 def _steps_to(remaining, wanted):
     """How many equal steps cover ``remaining`` with steps near ``wanted``."""
     ratio = remaining / wanted
@@ -318,7 +393,21 @@ def initial_step(t, y, f0, t1, rtol, atol, fparams, iparams, y_tmp, f_tmp, count
 
 @njit(cache=True, error_model="numpy")
 def advance(
-    y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, w_kind, history, options
+    y,
+    t0,
+    t1,
+    h,
+    rtol,
+    atol,
+    fparams,
+    iparams,
+    max_steps,
+    counters,
+    w_kind,
+    history,
+    options,
+    vecs,
+    vdiffs,
 ):
     """Integrate ``y`` in place from ``t0`` to exactly ``t1`` with the variable-order NDF.
 
@@ -329,6 +418,19 @@ def advance(
     the state at ``t0`` (same time, same ``y`` to the bit) the integration
     goes on from it; otherwise it starts at order 1 with a step estimated
     from the first two right-hand sides (the incoming ``h`` is not used).
+
+    Tangents (``vecs``, ``(m, n)``, with ``vdiffs``, ``(MAX_ORDER + 3, m, n)``,
+    the tangents' own differences, which go on with the history; ``m = 0``:
+    none, :func:`no_tangents`): after every accepted step each row ``v`` of ``vecs`` is moved
+    by the derivative of that step with its size and order held fixed. The
+    corrector ``d + psi - c f(t, y0 + d) = 0`` gives
+    ``(I/c - J(t, y_new)) d_v = J(t, y_new) v0 - psi_v / c`` with ``v0`` and
+    ``psi_v`` the predictor and history term of the tangents' differences, and
+    ``v_new = v0 + d_v``; ``J`` is the exact banded Jacobian at the accepted
+    state, factored apart from the step's own matrix, and the tangents' work is
+    not counted, so that the state, steps and counters are those of a call
+    without tangents to the bit. A restart sets ``vdiffs[1] = h J(t0, y) v``.
+    ``w_kind`` must be ``W_LOCAL`` (the exact Jacobian) for tangents.
     """
     n = y.shape[0]
     dim = iparams[I_DIM]
@@ -354,6 +456,17 @@ def advance(
     delta = np.empty(n)
     f_eval = np.empty(n)
     weights = np.empty(n)
+    n_vec = vecs.shape[0]
+    t_jac = np.empty((n, 2 * half + 1))
+    t_row_sums = np.zeros((n_beads, dim, dim))
+    t_blocks = np.zeros((n_beads, 5, dim, dim))
+    t_lu = np.zeros((n, 3 * half + 1))
+    t_pivots = np.zeros(n, dtype=np.int64)
+    t_row_end = np.empty(n, dtype=np.int64)
+    t_counters = np.zeros(counters.shape[0], dtype=np.int64)
+    t_scratch = np.empty((MAX_ORDER + 1, n))
+    v_pred = np.empty(n)
+    v_rhs = np.empty(n)
     t = t0
     if not t1 > t0:
         return STATUS_OK, h, t
@@ -384,6 +497,14 @@ def advance(
         diffs[0, :] = y
         for i in range(n):
             diffs[1, i] = h * f_eval[i]
+        if n_vec > 0:
+            vdiffs[:, :, :] = 0.0
+            jacobian_band(t, y, fparams, iparams, t_jac)
+            for v in range(n_vec):
+                vdiffs[0, v, :] = vecs[v]
+                band_matvec(t_jac, vecs[v], v_rhs, n, half)
+                for i in range(n):
+                    vdiffs[1, v, i] = h * v_rhs[i]
         n_equal = 0
         h_wanted = h
         fac_memory = 1.0  # unknown: the first iteration counts only if its correction is tiny
@@ -398,6 +519,7 @@ def advance(
         steps_left = _steps_to(t1 - t, h_wanted)
         h_fit = (t1 - t) / steps_left
         rescale_differences(diffs, order, h_fit / h, work, scratch)
+        _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
         h = h_fit
         n_equal = 0
     matrix_c = -1.0  # c of the factorisation held (OPT_KEEP_MATRIX), none yet
@@ -499,6 +621,7 @@ def advance(
             steps_left = _steps_to(t1 - t, h_wanted)
             h_fit = (t1 - t) / steps_left
             rescale_differences(diffs, order, h_fit / h, work, scratch)
+            _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
             h = h_fit
             n_equal = 0
             if h < min_step(t):
@@ -518,6 +641,7 @@ def advance(
             steps_left = _steps_to(t1 - t, h_wanted)
             h_fit = (t1 - t) / steps_left
             rescale_differences(diffs, order, h_fit / h, work, scratch)
+            _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
             h = h_fit
             n_equal = 0
             if h < min_step(t):
@@ -529,6 +653,13 @@ def advance(
             history[H_ONE_ITERATION] += 1.0
         t = t_new
         steps_left -= 1
+        if n_vec > 0:
+            status_t = _tangent_step(
+                t_new, y_new, order, inv_c, vdiffs, vecs, fparams, iparams, t_blocks, t_jac,
+                t_row_sums, t_lu, t_pivots, t_row_end, t_counters, v_pred, v_rhs, n_beads, dim,
+            )  # fmt: skip
+            if status_t != STATUS_OK:
+                return status_t, h, t
         y[:] = y_new
         n_equal += 1
         for i in range(n):
@@ -559,6 +690,7 @@ def advance(
                 steps_left = _steps_to(t1 - t, h_wanted)
                 h_fit = (t1 - t) / steps_left
                 rescale_differences(diffs, order, h_fit / h, work, scratch)
+                _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
                 h = h_fit
                 n_equal = 0
                 matrix_c = -1.0
@@ -591,6 +723,7 @@ def advance(
         steps_left = _steps_to(t1 - t, h_wanted)
         h_fit = (t1 - t) / steps_left
         rescale_differences(diffs, order, h_fit / h, work, scratch)
+        _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
         h = h_fit
         n_equal = 0
         matrix_c = -1.0

@@ -52,10 +52,9 @@ from typing import Protocol
 import numpy as np
 
 from .. import shape
-from ..integrate.rosenbrock import TANGENT_METHODS
 from ..scene import Scene
 from ..simulate import SimulationError
-from ..strobe import TangentError, phase_map, tangent_period_map
+from ..strobe import TANGENT_METHODS, TangentError, phase_map, tangent_period_map
 from .newton import EPS, MapError
 
 # ==========================================================================
@@ -175,7 +174,7 @@ class ShapeMap:
             raise ValueError(f"`jvp_method` must be 'tangent' or 'fd', got {self.jvp_method!r}")
         if self.jvp_method == "tangent" and self.scene.integrator.method not in TANGENT_METHODS:
             raise ValueError(
-                f"`jvp_method` = 'tangent' needs a Rosenbrock integrator {list(TANGENT_METHODS)}, "
+                f"`jvp_method` = 'tangent' needs one of {list(TANGENT_METHODS)}, "
                 f"the scene has {self.scene.integrator.method!r}; use jvp_method='fd'"
             )
 

@@ -49,8 +49,30 @@ SEARCH_DEFAULTS: dict[str, Any] = {
     "picard_basis": 6,
     "extend_periods": 0,
     "periods": None,
+    "jvp_integrator": None,
 }
-OPTIONAL_SEARCH_KEYS = ("polish_iter", "picard_iter", "picard_basis", "extend_periods", "periods")
+OPTIONAL_SEARCH_KEYS = (
+    "polish_iter",
+    "picard_iter",
+    "picard_basis",
+    "extend_periods",
+    "periods",
+    "jvp_integrator",
+)
+
+
+def _jvp_map(fmap: ShapeMap, jvp_rtol, integrator) -> ShapeMap | None:
+    """The map of the Newton steps' Jacobian-vector products: ``fmap`` at ``jvp_rtol``
+    and, with ``integrator`` (``ndf``), integrated with that method and its tangent
+    (None: ``fmap`` itself). The residuals stay on ``fmap``, whose map is smooth to below
+    the Newton tolerance; the products only need to be close to its derivative."""
+    if not jvp_rtol and not integrator:
+        return None
+    jmap = fmap.with_rtol(float(jvp_rtol)) if jvp_rtol else fmap
+    if integrator:
+        scene = jmap.scene.replace({"integrator.method": str(integrator)})
+        jmap = ShapeMap(scene, jvp_method="tangent", steps_per_period=jmap.steps_per_period)
+    return jmap
 
 
 def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str | Path) -> None:
@@ -115,7 +137,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         max_iter=int(params["max_iter"]),
         coarse_map=fmap.with_rtol(float(coarse)) if coarse else None,
         coarse_tol=float(params["coarse_tol"]),
-        jvp_map=fmap.with_rtol(float(jvp_rtol)) if jvp_rtol else None,
+        jvp_map=_jvp_map(fmap, jvp_rtol, params["jvp_integrator"]),
         stall_iter=int(params["stall_iter"]),
         progress=lambda line: print(line, flush=True),
         first_iter=int(params["first_iter"]),

@@ -34,8 +34,8 @@ $defs:
       periods: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
       jvp_integrator:
         description: >
-          method of the Jacobian-vector products' map (ndf: its exact tangent, ~38x
-          cheaper than rodas4's at rtol 1e-10, N = 256); null - the residual map's
+          method of the Jacobian-vector products' map (ndf: its exact tangent, a
+          fraction of rodas4's cost); null - the residual map's
         type: [string, "null"]
         enum: [ndf, rodas4, rodas3, null]
 type: object

@@ -110,11 +110,14 @@ bench:
       # ros34pw2 at 1e-11); N = 64 with d/a as at N = 256 lets the explicit method finish
       - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager, n_beads: 64}
       - {mubar: 3.35e+5, warm_periods: 0, drag: rotne_prager}
-    methods: [rodas4, ndf, rodas3, ros34pw2, cvode, scipy_lsoda, scipy_bdf, scipy_radau,
-              cash_karp]
-    # rtol = atol [length]: decades, with finer steps between 1e-6 and 1e-7
-    # (docs/integrators.md)
-    tolerances: [1.0e-4, 1.0e-5, 1.0e-6, 5.0e-7, 3.0e-7, 2.0e-7, 1.0e-7, 1.0e-8, 1.0e-9]
+    methods: [ndf, radau, rodas4, rodas3, ros34pw2, cvode, scipy_lsoda, scipy_bdf, scipy_radau,
+              cash_karp,
+              # the NDF with one of its choices undone (filsim.studies.bench.variant_methods)
+              ndf_band_lu, ndf_keep_matrix, ndf_two_iterations, ndf_hold_step]
+    # rtol = atol [length]: decades, with finer steps between 1e-6 and 1e-7, down to the
+    # orbit maps' 1e-10 and beyond (docs/integrators.md)
+    tolerances: [1.0e-4, 1.0e-5, 1.0e-6, 5.0e-7, 3.0e-7, 2.0e-7, 1.0e-7, 1.0e-8, 1.0e-9,
+                 1.0e-10, 1.0e-11]
     method_tolerances:    # the explicit method is held by stability: one tolerance is enough
       cash_karp: [1.0e-6]
     repeats: 3            # timing repeats (median)

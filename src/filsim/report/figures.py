@@ -164,7 +164,10 @@ def spatial_figure(ds: xr.Dataset):
         sel = ds.isel(method=k) if method is not None else ds
         label = method or "measured"
         ax_t.semilogx(n, sel["theta"].values, ".:", base=2, label=f"{label} at tol")
-        wall = sel["wall_time"].values
+        # CPU time where the file has it: on a shared machine it is the fairer cost
+        wall = sel["cpu_time" if "cpu_time" in sel else "wall_time"].values
+        if "cost_exponent" in sel and np.isfinite(float(sel["cost_exponent"])):
+            label = f"{label} (exponent {float(sel['cost_exponent']):.2f})"
         (line,) = ax_c.plot(n, wall, "o-", label=label)
         ok = np.isfinite(wall)
         if ok.any():
@@ -184,7 +187,7 @@ def spatial_figure(ds: xr.Dataset):
     ax_t.set_ylabel(r"$\Theta$ at t = T [rad]")
     ax_t.set_title("spatial convergence of Theta")
     ax_c.set_xlabel("N (beads)")
-    ax_c.set_ylabel("wall time per period [s]")
+    ax_c.set_ylabel(("CPU" if "cpu_time" in ds else "wall") + " time per period [s]")
     ax_c.set_title(f"cost per period, tol {tol:g} (dashed: linear in N)")
     ax_s.set_xlabel("N (beads)")
     ax_s.set_ylabel("steps per period")

@@ -135,4 +135,6 @@ def test_search_with_ndf_products_converges_on_the_smooth_map(tmp_path):
         assert bool(ds["success"].values[0]), ds["message"].values[0]
         found[integrator] = float(ds["residual"].values[0])
     assert found["ndf"] <= 1e-9 and found[None] <= 1e-9
+    # (the multipliers come from the residual map's products either way; the two
+    # searches may land on different orientations of the straight family)
     assert read_dataset(tmp_path / "cycles_ndf.nc").attrs["cycles.param.jvp_integrator"] == "ndf"

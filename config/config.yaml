@@ -24,7 +24,9 @@ scene:
       noise: 0.0          # Gaussian noise std relative to L (seeded)
       seed: 0
   integrator:
-    method: auto          # the fastest accurate method for the scene (`filsim methods`)
+    method: rodas4        # `auto` (the scene default, ndf here) is faster, but at sigma 0.75,
+                          # mubar 3.35e5 ndf at 1e-6 stays chaotic for 600 periods where rodas4
+                          # settles on fig. 3C's period 3 (the phase grid records such labels)
     rtol: 1.0e-6          # relative tolerance
     atol: 1.0e-6          # absolute tolerance [length]
 

@@ -302,6 +302,17 @@ def _rescale_tangents(vdiffs, n_vec, order, work, scratch):
 
 
 @njit(cache=True, error_model="numpy")
+def _refit(remaining, h_wanted, h, diffs, vdiffs, n_vec, order, work, scratch, t_scratch):
+    """``(steps, h_new)``: whole steps near ``h_wanted`` over ``remaining``, and the state's
+    and the tangents' differences re-sampled from ``h`` to ``h_new``."""
+    steps = _steps_to(remaining, h_wanted)
+    h_new = remaining / steps
+    rescale_differences(diffs, order, h_new / h, work, scratch)
+    _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
+    return steps, h_new
+
+
+@njit(cache=True, error_model="numpy")
 def _tangent_step(
     t_new, y_new, order, inv_c, vdiffs, vecs, fparams, iparams, blocks, jac, row_sums, lu,
     pivots, row_end, counters, v_pred, v_rhs, n_beads, dim,
@@ -457,16 +468,19 @@ def advance(
     f_eval = np.empty(n)
     weights = np.empty(n)
     n_vec = vecs.shape[0]
-    t_jac = np.empty((n, 2 * half + 1))
-    t_row_sums = np.zeros((n_beads, dim, dim))
-    t_blocks = np.zeros((n_beads, 5, dim, dim))
-    t_lu = np.zeros((n, 3 * half + 1))
-    t_pivots = np.zeros(n, dtype=np.int64)
-    t_row_end = np.empty(n, dtype=np.int64)
+    # the tangents' scratch, empty when there are none (every plain call allocates it)
+    n_t = n if n_vec > 0 else 0
+    beads_t = n_beads if n_vec > 0 else 0
+    t_jac = np.empty((n_t, 2 * half + 1))
+    t_row_sums = np.zeros((beads_t, dim, dim))
+    t_blocks = np.zeros((beads_t, 5, dim, dim))
+    t_lu = np.zeros((n_t, 3 * half + 1))
+    t_pivots = np.zeros(n_t, dtype=np.int64)
+    t_row_end = np.empty(n_t, dtype=np.int64)
     t_counters = np.zeros(counters.shape[0], dtype=np.int64)
-    t_scratch = np.empty((MAX_ORDER + 1, n))
-    v_pred = np.empty(n)
-    v_rhs = np.empty(n)
+    t_scratch = np.empty((MAX_ORDER + 1, n_t))
+    v_pred = np.empty(n_t)
+    v_rhs = np.empty(n_t)
     t = t0
     if not t1 > t0:
         return STATUS_OK, h, t
@@ -516,11 +530,9 @@ def advance(
     # spread the interval over equal steps near the one wanted
     steps_left = _fits(t1 - t, h) if h <= (1.0 + LANDING_STRETCH) * h_wanted else 0
     if steps_left == 0:
-        steps_left = _steps_to(t1 - t, h_wanted)
-        h_fit = (t1 - t) / steps_left
-        rescale_differences(diffs, order, h_fit / h, work, scratch)
-        _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
-        h = h_fit
+        steps_left, h = _refit(
+            t1 - t, h_wanted, h, diffs, vdiffs, n_vec, order, work, scratch, t_scratch
+        )
         n_equal = 0
     matrix_c = -1.0  # c of the factorisation held (OPT_KEEP_MATRIX), none yet
     mode = FACTOR_FAILED
@@ -618,11 +630,9 @@ def advance(
             history[H_NEWTON_FAILS] += 1.0
             matrix_c = -1.0
             h_wanted = 0.5 * h
-            steps_left = _steps_to(t1 - t, h_wanted)
-            h_fit = (t1 - t) / steps_left
-            rescale_differences(diffs, order, h_fit / h, work, scratch)
-            _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
-            h = h_fit
+            steps_left, h = _refit(
+                t1 - t, h_wanted, h, diffs, vdiffs, n_vec, order, work, scratch, t_scratch
+            )
             n_equal = 0
             if h < min_step(t):
                 return STATUS_STEP_COLLAPSE if factored else STATUS_SINGULAR, h, t
@@ -638,11 +648,9 @@ def advance(
             if np.isfinite(en):
                 factor_h = max(MIN_FACTOR, 0.9 * en ** (-1.0 / (order + 1)))
             h_wanted = factor_h * h
-            steps_left = _steps_to(t1 - t, h_wanted)
-            h_fit = (t1 - t) / steps_left
-            rescale_differences(diffs, order, h_fit / h, work, scratch)
-            _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
-            h = h_fit
+            steps_left, h = _refit(
+                t1 - t, h_wanted, h, diffs, vdiffs, n_vec, order, work, scratch, t_scratch
+            )
             n_equal = 0
             if h < min_step(t):
                 return STATUS_NOT_FINITE if not np.isfinite(en) else STATUS_STEP_COLLAPSE, h, t
@@ -687,11 +695,9 @@ def advance(
             # the error grows: shrink now rather than after the next rejection
             h_wanted = max(MIN_FACTOR, 0.9 * fac_same) * h
             if steps_left > 0:
-                steps_left = _steps_to(t1 - t, h_wanted)
-                h_fit = (t1 - t) / steps_left
-                rescale_differences(diffs, order, h_fit / h, work, scratch)
-                _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
-                h = h_fit
+                steps_left, h = _refit(
+                    t1 - t, h_wanted, h, diffs, vdiffs, n_vec, order, work, scratch, t_scratch
+                )
                 n_equal = 0
                 matrix_c = -1.0
             continue
@@ -720,11 +726,9 @@ def advance(
             change = 1
         order += change
         h_wanted = min(MAX_FACTOR, 0.9 * best) * h
-        steps_left = _steps_to(t1 - t, h_wanted)
-        h_fit = (t1 - t) / steps_left
-        rescale_differences(diffs, order, h_fit / h, work, scratch)
-        _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
-        h = h_fit
+        steps_left, h = _refit(
+            t1 - t, h_wanted, h, diffs, vdiffs, n_vec, order, work, scratch, t_scratch
+        )
         n_equal = 0
         matrix_c = -1.0
     history[H_VALID] = 1.0

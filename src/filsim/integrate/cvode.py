@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from sksundae.cvode import CVODE
 
 from ..model.jacobian import jacobian_band
 from ..model.rhs import I_DIM, rhs
@@ -162,6 +161,10 @@ def advance(y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters):
     half = cb.half
     first_step = min(float(h), t1 - t0) if h > 0.0 else 0.0
     cb.count_rejections = first_step > 0.0
+    # imported here: scikit-sundae and the SciPy parts it loads cost about 0.6 s at start-up,
+    # which every simulation job would pay without calling CVODE
+    from sksundae.cvode import CVODE
+
     solver = CVODE(
         cb.rhs,
         method="BDF",

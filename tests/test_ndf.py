@@ -220,7 +220,7 @@ def test_history_goes_on_across_calls():
         for t0, t1 in zip(times[:-1], times[1:], strict=True):
             status, _, t_reached = bdf.advance(
                 y, t0, t1, 0.0, 1e-6, 1e-6, fparams, iparams, 10**6, counters, W_LOCAL,
-                history, options, *bdf.no_tangents(y.size),
+                history, options, *bdf.no_tangents(y.size), bdf.no_schedule(),
             )  # fmt: skip
             assert status == STATUS_OK and t_reached == t1
             if t1 == times[calls // 2]:
@@ -245,12 +245,12 @@ def test_a_history_from_elsewhere_is_not_used():
     y = y0.copy()
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     bdf.advance(y, 0.0, 0.5 * t_end, 0.0, 1e-6, 1e-6, fparams, iparams, 10**6, counters,
-                W_LOCAL, history, 0, *bdf.no_tangents(y.size))  # fmt: skip
+                W_LOCAL, history, 0, *bdf.no_tangents(y.size), bdf.no_schedule())  # fmt: skip
     assert history[bdf.H_VALID] == 1.0 and history[bdf.H_TIME] == 0.5 * t_end
     moved = y.copy()
     moved[0] += 1e-9
     fresh, _, _, _, _ = run(moved, fparams, iparams, 0.5 * t_end, t_end, 1e-6)
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     bdf.advance(moved, 0.5 * t_end, t_end, 0.0, 1e-6, 1e-6, fparams, iparams, 10**6, counters,
-                W_LOCAL, history, 0, *bdf.no_tangents(y.size))  # fmt: skip
+                W_LOCAL, history, 0, *bdf.no_tangents(y.size), bdf.no_schedule())  # fmt: skip
     np.testing.assert_array_equal(moved, fresh)

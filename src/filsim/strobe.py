@@ -407,6 +407,7 @@ def tangent_period_map(
                 status, h, t_reached = bdf.advance(
                     y, times[k - 1], times[k], h, integ.rtol, integ.atol, fparams, iparams,
                     integ.max_steps, counters, W_LOCAL, history, 0, vecs, vdiffs,
+                    bdf.no_schedule(),
                 )  # fmt: skip
             else:
                 status, h, t_reached = advance_with_tangents(

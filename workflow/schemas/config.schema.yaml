@@ -38,6 +38,12 @@ $defs:
           fraction of rodas4's cost); null - the residual map's
         type: [string, "null"]
         enum: [ndf, rodas4, rodas3, null]
+      map_integrator:
+        description: >
+          method of the search's map (ndf: the NDF with its steps frozen, smooth to
+          round-off, for residuals, products and multipliers); null - rodas4
+        type: [string, "null"]
+        enum: [ndf, null]
 type: object
 additionalProperties: false
 properties:
@@ -321,8 +327,9 @@ properties:
           relax_periods: {default: 0}
           divisor_margin: {default: 0.0}
           first_iter: {default: 5}
-          # polish_iter, picard_iter, picard_basis, extend_periods, periods and
-          # jvp_integrator have no default: left out they are off, and the params of searches made
+          # polish_iter, picard_iter, picard_basis, extend_periods, periods,
+          # jvp_integrator and map_integrator have no default: left out they are off, and the
+          # params of searches made
           # before they existed stay unchanged (so those are not rerun)
       points:
         description: per-point search settings laid over `search` (filsim.workflow.cycles_params)

@@ -1,7 +1,7 @@
 """Snakemake adapter: fig. 4, the dense scan with the phase grid along its axis and the
 zoom with the window's edges."""
 
-from filsim.dynamics.bifurcation import window_edges
+from filsim.dynamics.bifurcation import FAMILY_GAP, window_edges
 from filsim.io import read_dataset
 from filsim.report.figures import bifurcation_figure, save_figure
 from filsim.workflow import logged
@@ -15,6 +15,8 @@ def main(inputs, params, output, log):
             zoom["attractor_period"].values,
             params.window["period"],
             params.window["near"],
+            multiples=True,
+            max_gap=FAMILY_GAP,
         )
         phases = read_dataset(inputs.phases)
         fig = bifurcation_figure(theta, zoom=zoom, phases=phases, window=window)

@@ -160,6 +160,10 @@ def bifurcation_to_file(
 # --------------------------------------------------------------------------
 
 
+# values of other periods (or chaos) in a row that the window of a period's multiples bridges
+FAMILY_GAP = 2
+
+
 def in_window(period: int, target: int) -> bool:
     """Whether an attractor period belongs to a period-``target`` window (target * 2^k)."""
     if period < target or period % target:
@@ -188,24 +192,44 @@ def window_edges(
     target: int = 3,
     near: float | None = None,
     doublings: bool = False,
+    multiples: bool = False,
+    max_gap: int = 0,
 ) -> dict[str, Any] | None:
     """The stretch of ``mubar`` whose attractor period is ``target`` (with ``doublings``:
-    ``target * 2^k``), nearest to ``near`` in log mubar, and what lies just outside it.
+    ``target * 2^k``; with ``multiples``: any multiple of ``target``), nearest to ``near``
+    in log mubar, and what lies just outside it.
 
+    ``max_gap``: stretches separated by at most that many values of other periods
+    (or chaos) are one stretch; those values are counted in ``gaps``. Why: where
+    an orbit's transient is long, a run of fixed length ends on chaos or on an
+    unresolved multiple at single values inside a window.
     ``mubar`` sorted ascending; ``periods``: attractor periods (0 chaos).
     Returns ``first``/``last`` (the stretch's ends), ``below``/``above``
     (the neighbouring mubar values outside it, nan at the end of the range),
-    their periods ``below_period``/``above_period`` (-1 if none), ``count``,
-    and the periods found inside; None if no mubar has the period.
+    their periods ``below_period``/``above_period`` (-1 if none), ``count``
+    (values in the stretch, gaps included), ``gaps`` and the periods found
+    inside; None if no mubar has the period.
     """
     mubar = np.asarray(mubar, dtype=float)
     periods = np.asarray(periods, dtype=int)
     if np.any(np.diff(mubar) <= 0):
         raise ValueError("mubar must be strictly increasing")
-    member = [in_window(int(p), target) if doublings else int(p) == target for p in periods]
+    if multiples:
+        member = [int(p) > 0 and int(p) % target == 0 for p in periods]
+    elif doublings:
+        member = [in_window(int(p), target) for p in periods]
+    else:
+        member = [int(p) == target for p in periods]
     stretches = runs_of(member)
     if not stretches:
         return None
+    merged = [stretches[0]]
+    for lo, hi in stretches[1:]:
+        if lo - merged[-1][1] - 1 <= max_gap:
+            merged[-1] = (merged[-1][0], hi)
+        else:
+            merged.append((lo, hi))
+    stretches = merged
     if near is None:
         first, last = max(stretches, key=lambda s: s[1] - s[0])
     else:
@@ -220,6 +244,7 @@ def window_edges(
     return {
         "target": int(target),
         "doublings": bool(doublings),
+        "multiples": bool(multiples),
         "first": float(mubar[first]),
         "last": float(mubar[last]),
         "below": float(mubar[first - 1]) if first > 0 else math.nan,
@@ -227,6 +252,7 @@ def window_edges(
         "below_period": int(periods[first - 1]) if first > 0 else -1,
         "above_period": int(periods[last + 1]) if last + 1 < n else -1,
         "count": int(last - first + 1),
+        "gaps": int(last - first + 1 - sum(member[first : last + 1])),
         "periods_inside": sorted({int(p) for p in periods[first : last + 1]}),
     }
 
@@ -253,7 +279,9 @@ def window_to_files(
     with the attractor periods along the range."""
     mubar = ds["mubar"].values
     periods = ds["attractor_period"].values
-    found = [window_edges(mubar, periods, target, near, doublings=d) for d in (False, True)]
+    found = [window_edges(mubar, periods, target, near, doublings=d) for d in (False, True)] + [
+        window_edges(mubar, periods, target, near, multiples=True, max_gap=FAMILY_GAP)
+    ]
     header = [
         "window",
         "below",
@@ -263,12 +291,18 @@ def window_to_files(
         "above",
         "above_period",
         "count",
+        "gaps",
         "periods_inside",
     ]
+    names = (
+        f"period {target}",
+        f"period {target} x 2^k",
+        f"multiples of {target}, gaps <= {FAMILY_GAP}",
+    )
     rows = []
-    for name, edge in zip((f"period {target}", f"period {target} x 2^k"), found, strict=True):
+    for name, edge in zip(names, found, strict=True):
         if edge is None:
-            rows.append([name, *([math.nan] * 6), 0, ""])
+            rows.append([name, *([math.nan] * 6), 0, 0, ""])
             continue
         rows.append(
             [
@@ -280,6 +314,7 @@ def window_to_files(
                 edge["above"],
                 _period_text(edge["above_period"]),
                 edge["count"],
+                edge["gaps"],
                 " ".join(str(p) for p in edge["periods_inside"]),
             ]
         )
@@ -293,7 +328,10 @@ def window_to_files(
         f"rtol {ds.attrs.get('integrator.rtol')}, N = {ds.attrs.get('filament.n_beads')}); "
         f"attractor period after a transient of {ds.attrs.get('transient')} periods "
         "(0: chaos). The window opens between `below` and `first` and ends between "
-        "`last` and `above`.\n\n"
+        "`last` and `above`. The last row takes any multiple of the period as the window's "
+        f"and bridges up to {FAMILY_GAP} values of other periods or chaos in a row (`gaps`: "
+        "how many such values lie inside): a run of fixed length ends on chaos or on an "
+        "unresolved multiple where an orbit's transient outlasts it.\n\n"
         f"{markdown_table(header, rows)}\n"
         f"Attractor periods in order of increasing mubar: {sequence}.\n\n"
         f"filsim {ds.attrs.get('filsim_version')}, git {ds.attrs.get('git_revision')}\n"

@@ -108,7 +108,7 @@ def _ndf_variant(options: int) -> Callable:
             history = bdf.new_history(y.shape[0])
         return bdf.advance(
             y, t0, t1, h, rtol, atol, fparams, iparams, max_steps, counters, W_LOCAL, history,
-            options, *bdf.no_tangents(y.shape[0]),
+            options, *bdf.no_tangents(y.shape[0]), bdf.no_schedule(),
         )  # fmt: skip
 
     return advance

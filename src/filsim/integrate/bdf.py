@@ -155,6 +155,16 @@ def no_tangents(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.empty((0, n)), np.empty((MAX_ORDER + 3, 0, n))
 
 
+def no_schedule() -> np.ndarray:
+    """``schedule`` for a call of :func:`advance` that records nothing."""
+    return np.empty((0, 2))
+
+
+def new_schedule(cap: int) -> np.ndarray:
+    """Room for the steps and orders of up to ``cap`` accepted steps (:func:`advance`)."""
+    return np.zeros((cap, 2))
+
+
 def tangent_differences(m: int, n: int) -> np.ndarray:
     """The tangents' differences for ``m`` tangents of ``n`` unknowns (see :func:`advance`)."""
     return np.zeros((MAX_ORDER + 3, m, n))
@@ -358,6 +368,38 @@ def _tangent_step(
 
 
 @njit(cache=True, error_model="numpy")
+def _predict(diffs, order, rtol, atol, y_pred, psi, weights):
+    """The predictor ``y_pred``, the history term ``psi`` (over ``alpha_k``) and the
+    Newton norm's weights, in one pass over the differences."""
+    inv_a = 1.0 / ALPHA[order]
+    for i in range(diffs.shape[1]):
+        yp = diffs[0, i]
+        ps = 0.0
+        for j in range(1, order + 1):
+            v = diffs[j, i]
+            yp += v
+            ps += GAMMA[j] * v
+        y_pred[i] = yp
+        psi[i] = ps * inv_a
+        weights[i] = 1.0 / (atol + rtol * abs(yp))
+
+
+@njit(cache=True, error_model="numpy")
+def _accept_differences(diffs, order, corr, y_new):
+    """Update the differences by an accepted step whose correction is ``corr``."""
+    n = diffs.shape[1]
+    for i in range(n):
+        d = corr[i]
+        diffs[order + 2, i] = d - diffs[order + 1, i]
+        diffs[order + 1, i] = d
+    for j in range(order, 0, -1):
+        for i in range(n):
+            diffs[j, i] += diffs[j + 1, i]
+    # D[0] is the accepted state itself, to the bit (a later call checks it)
+    diffs[0, :] = y_new
+
+
+@njit(cache=True, error_model="numpy")
 def _steps_to(remaining, wanted):
     """How many equal steps cover ``remaining`` with steps near ``wanted``."""
     ratio = remaining / wanted
@@ -419,6 +461,7 @@ def advance(
     options,
     vecs,
     vdiffs,
+    schedule,
 ):
     """Integrate ``y`` in place from ``t0`` to exactly ``t1`` with the variable-order NDF.
 
@@ -442,6 +485,10 @@ def advance(
     not counted, so that the state, steps and counters are those of a call
     without tangents to the bit. A restart sets ``vdiffs[1] = h J(t0, y) v``.
     ``w_kind`` must be ``W_LOCAL`` (the exact Jacobian) for tangents.
+
+    ``schedule`` (``(cap, 2)``, :func:`no_schedule` for none) receives the
+    step and order of each accepted step of this call, in order (the first
+    ``cap``; ``counters[C_STEPS]`` tells how many there were), for :func:`replay`.
     """
     n = y.shape[0]
     dim = iparams[I_DIM]
@@ -537,6 +584,7 @@ def advance(
     matrix_c = -1.0  # c of the factorisation held (OPT_KEEP_MATRIX), none yet
     mode = FACTOR_FAILED
     attempts = 0
+    recorded = 0
     while steps_left > 0:
         if attempts >= max_steps:
             return STATUS_MAX_STEPS, h_wanted, t
@@ -544,20 +592,8 @@ def advance(
         if h < min_step(t):
             return STATUS_STEP_COLLAPSE, h, t
         t_new = t1 if steps_left == 1 else t + h
-        # predictor and the history term, one pass over the differences
-        a_k = ALPHA[order]
-        inv_a = 1.0 / a_k
-        for i in range(n):
-            yp = diffs[0, i]
-            ps = 0.0
-            for j in range(1, order + 1):
-                v = diffs[j, i]
-                yp += v
-                ps += GAMMA[j] * v
-            y_pred[i] = yp
-            psi[i] = ps * inv_a
-            weights[i] = 1.0 / (atol + rtol * abs(yp))
-        c = h / a_k
+        _predict(diffs, order, rtol, atol, y_pred, psi, weights)
+        c = h / ALPHA[order]
         inv_c = 1.0 / c
         converged = False
         corr[:] = 0.0
@@ -657,6 +693,10 @@ def advance(
             continue
         # accepted
         counters[C_STEPS] += 1
+        if recorded < schedule.shape[0]:
+            schedule[recorded, 0] = h
+            schedule[recorded, 1] = order
+        recorded += 1
         if iterations == 1:
             history[H_ONE_ITERATION] += 1.0
         t = t_new
@@ -670,15 +710,7 @@ def advance(
                 return status_t, h, t
         y[:] = y_new
         n_equal += 1
-        for i in range(n):
-            d = corr[i]
-            diffs[order + 2, i] = d - diffs[order + 1, i]
-            diffs[order + 1, i] = d
-        for j in range(order, 0, -1):
-            for i in range(n):
-                diffs[j, i] += diffs[j + 1, i]
-        # D[0] is the accepted state itself, to the bit (a later call checks it)
-        diffs[0, :] = y_new
+        _accept_differences(diffs, order, corr, y_new)
         # the step the error allows at this order: the standard proposal, and
         # where the last step had the same order, the predictive one (its error
         # constant changes as it did over the last step); the smaller of the two
@@ -744,6 +776,170 @@ def advance(
     return STATUS_OK, h_wanted, t
 
 
+# Replay: Newton to this weighted norm of the last correction times rtol (about
+# 2e-13 of the state), so that the map is smooth to round-off
+REPLAY_TOL = 1000.0 * np.finfo(np.float64).eps
+REPLAY_MAXITER = 12
+REPLAY_RATE = 0.1  # the matrix is refreshed when a correction shrinks less than this
+STATUS_REPLAY_NEWTON = STATUS_STEP_COLLAPSE  # a replayed step's Newton did not converge
+
+
+@njit(cache=True, error_model="numpy")
+def replay(
+    y, t0, t1, rtol, atol, fparams, iparams, counters, history, schedule, n_steps, vecs,
+    vdiffs,
+):  # fmt: skip
+    """Integrate ``y`` from ``t0`` to ``t1`` with the steps and orders an :func:`advance`
+    call recorded (``schedule[:n_steps]``), each corrector solved to round-off.
+
+    No error test and no step control: the map ``y(t0) -> y(t1)`` is a fixed
+    sequence of NDF steps, smooth in ``y``, and the tangents (``vecs``,
+    ``vdiffs`` as in :func:`advance`) are its exact derivative. At the state the
+    schedule was recorded from it is the recorded call's map, up to the
+    difference between Newton stopped at the tolerance and Newton converged
+    (a fraction of the tolerance; a chaotic period amplifies it). ``history`` goes
+    on as in :func:`advance` (``rtol``/``atol`` weigh the Newton norm only).
+    Newton starts with the matrix :func:`advance` takes first (the predictor, the
+    accepted state's tension), keeps it while each correction is less than
+    :data:`REPLAY_RATE` of the last and otherwise refreshes it at the iterate;
+    it stops when the weighted correction times ``rtol`` is below :data:`REPLAY_TOL`.
+    Returns ``(status, t)``; :data:`STATUS_REPLAY_NEWTON` when a step's Newton does
+    not get there in :data:`REPLAY_MAXITER` iterations.
+    """
+    n = y.shape[0]
+    dim = iparams[I_DIM]
+    n_beads = n // dim
+    half = 3 * dim - 1
+    jac = np.empty((n, 2 * half + 1))
+    row_sums = np.zeros((n_beads, dim, dim))
+    blocks = np.zeros((n_beads, 5, dim, dim))
+    lu = np.zeros((n, 3 * half + 1))
+    pivots = np.zeros(n, dtype=np.int64)
+    row_end = np.empty(n, dtype=np.int64)
+    diffs = history[H_HEAD:].reshape((MAX_ORDER + 3, n))
+    scratch = np.empty((MAX_ORDER + 1, n))
+    work = np.zeros((MAX_ORDER + 1, MAX_ORDER + 1))
+    y_pred = np.empty(n)
+    y_new = np.empty(n)
+    psi = np.empty(n)
+    corr = np.empty(n)
+    delta = np.empty(n)
+    f_eval = np.empty(n)
+    weights = np.empty(n)
+    n_vec = vecs.shape[0]
+    n_t = n if n_vec > 0 else 0
+    beads_t = n_beads if n_vec > 0 else 0
+    t_jac = np.empty((n_t, 2 * half + 1))
+    t_row_sums = np.zeros((beads_t, dim, dim))
+    t_blocks = np.zeros((beads_t, 5, dim, dim))
+    t_lu = np.zeros((n_t, 3 * half + 1))
+    t_pivots = np.zeros(n_t, dtype=np.int64)
+    t_row_end = np.empty(n_t, dtype=np.int64)
+    t_counters = np.zeros(counters.shape[0], dtype=np.int64)
+    t_scratch = np.empty((MAX_ORDER + 1, n_t))
+    v_pred = np.empty(n_t)
+    v_rhs = np.empty(n_t)
+    t = t0
+    if n_steps < 1 or not t1 > t0:
+        return STATUS_OK, t
+    resume = history[H_VALID] == 1.0 and history[H_TIME] == t0
+    if resume:
+        for i in range(n):
+            if diffs[0, i] != y[i]:
+                resume = False
+                break
+    history[H_VALID] = 0.0
+    if resume:
+        order = int(history[H_ORDER])
+        h = history[H_STEP]
+    else:
+        # the recorded call's start, its first step already fitted to the interval
+        h = schedule[0, 0]
+        order = 1
+        rhs(t, y, fparams, iparams, f_eval)
+        counters[C_RHS] += 1
+        if not all_finite(f_eval):
+            return STATUS_NOT_FINITE, t
+        diffs[:, :] = 0.0
+        diffs[0, :] = y
+        for i in range(n):
+            diffs[1, i] = h * f_eval[i]
+        if n_vec > 0:
+            vdiffs[:, :, :] = 0.0
+            jacobian_band(t, y, fparams, iparams, t_jac)
+            for v in range(n_vec):
+                vdiffs[0, v, :] = vecs[v]
+                band_matvec(t_jac, vecs[v], v_rhs, n, half)
+                for i in range(n):
+                    vdiffs[1, v, i] = h * v_rhs[i]
+    newton_tol = REPLAY_TOL / rtol
+    for step in range(n_steps):
+        h_step = schedule[step, 0]
+        order_step = int(schedule[step, 1])
+        if order_step != order or h_step != h:
+            # one re-sampling for what the recorded call may have done in several (its
+            # rejections): the same polynomial, sampled at the new spacing
+            order = order_step
+            rescale_differences(diffs, order, h_step / h, work, scratch)
+            _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
+            h = h_step
+        t_new = t1 if step == n_steps - 1 else t + h
+        _predict(diffs, order, rtol, atol, y_pred, psi, weights)
+        inv_c = ALPHA[order] / h
+        corr[:] = 0.0
+        converged = False
+        refresh = True
+        norm_old = np.inf
+        for it in range(REPLAY_MAXITER):
+            for i in range(n):
+                y_new[i] = y_pred[i] + corr[i]
+            if refresh:
+                mode = assemble_and_factor(
+                    t_new, y_new, y if it == 0 else y_new, fparams, iparams, W_LOCAL, inv_c,
+                    blocks, jac, row_sums, lu, pivots, row_end, False, counters,
+                )  # fmt: skip
+                if mode == FACTOR_FAILED:
+                    return STATUS_SINGULAR, t
+            rhs(t_new, y_new, fparams, iparams, f_eval)
+            counters[C_RHS] += 1
+            if not all_finite(f_eval):
+                return STATUS_NOT_FINITE, t
+            for i in range(n):
+                delta[i] = f_eval[i] - (psi[i] + corr[i]) * inv_c
+            solve(mode, blocks, lu, pivots, row_end, n_beads, dim, delta, counters)
+            for i in range(n):
+                corr[i] += delta[i]
+            norm = _weighted_norm(delta, weights)
+            if norm <= newton_tol:
+                converged = True
+                break
+            # simplified Newton while it contracts fast; the matrix at the iterate if not
+            refresh = norm > REPLAY_RATE * norm_old
+            norm_old = norm
+        if not converged:
+            return STATUS_REPLAY_NEWTON, t
+        for i in range(n):
+            y_new[i] = y_pred[i] + corr[i]
+        counters[C_STEPS] += 1
+        if n_vec > 0:
+            status_t = _tangent_step(
+                t_new, y_new, order, inv_c, vdiffs, vecs, fparams, iparams, t_blocks, t_jac,
+                t_row_sums, t_lu, t_pivots, t_row_end, t_counters, v_pred, v_rhs, n_beads, dim,
+            )  # fmt: skip
+            if status_t != STATUS_OK:
+                return status_t, t
+        y[:] = y_new
+        _accept_differences(diffs, order, corr, y_new)
+        t = t_new
+    # what a following replay call needs to go on from here (not an advance call: the
+    # controller's memory is not kept)
+    history[H_VALID] = 1.0
+    history[H_TIME] = t1
+    history[H_ORDER] = order
+    history[H_STEP] = h
+    return STATUS_OK, t
+
+
 __all__ = [
     "OPT_BAND_LU",
     "OPT_KEEP_MATRIX",
@@ -752,6 +948,9 @@ __all__ = [
     "ORDER",
     "advance",
     "new_history",
+    "new_schedule",
+    "no_schedule",
+    "replay",
     "rescale_differences",
     "rescale_matrix",
 ]

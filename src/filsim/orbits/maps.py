@@ -46,12 +46,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
 from .. import shape
+from ..frozen_steps import ScheduleBook, record_phase_map, replay_phase_map
+from ..integrate import resolve_method
 from ..scene import Scene
 from ..simulate import SimulationError
 from ..strobe import TANGENT_METHODS, TangentError, phase_map, tangent_period_map
@@ -157,11 +159,18 @@ class ShapeMap:
     points inside a period. ``step(z, n, start)`` starts at phase ``start``
     (mod ``m``); a period-``p`` orbit is ``p m`` steps. With ``m = 1`` it is
     the period map.
+    frozen_steps: the NDF's steps frozen (:mod:`filsim.frozen_steps`): each
+    segment replays the steps and orders recorded at the nearest earlier state
+    of that segment (``book``), so the map is smooth to round-off and its tangent
+    is its exact derivative; needs the NDF. The map then depends on what was
+    evaluated before (the anchors): ``book.clear()`` starts afresh.
     """
 
     scene: Scene
     jvp_method: str = "tangent"
     steps_per_period: int = 1
+    frozen_steps: bool = False
+    book: ScheduleBook = field(default_factory=ScheduleBook, init=False, compare=False, repr=False)
 
     def __post_init__(self):
         if self.scene.filament.dim != 2:
@@ -176,6 +185,10 @@ class ShapeMap:
             raise ValueError(
                 f"`jvp_method` = 'tangent' needs one of {list(TANGENT_METHODS)}, "
                 f"the scene has {self.scene.integrator.method!r}; use jvp_method='fd'"
+            )
+        if self.frozen_steps and resolve_method(self.scene.integrator.method) != "ndf":
+            raise ValueError(
+                f"`frozen_steps` needs the NDF, the scene has {self.scene.integrator.method!r}"
             )
 
     def with_rtol(self, rtol: float) -> ShapeMap:
@@ -277,10 +290,39 @@ class ShapeMap:
         """``P^n(z)``: one integration of ``n`` steps from phase ``start`` (:func:`phase_map`)."""
         z = self._check(z)
         try:
-            out = phase_map(self.scene, self.to_positions(z), int(n), self.steps_per_period, start)
+            if self.frozen_steps:
+                out = self._replayed(z, int(n), int(start))
+            else:
+                out = phase_map(
+                    self.scene, self.to_positions(z), int(n), self.steps_per_period, start
+                )
         except (SimulationError, ValueError) as err:
             raise MapError(str(err)) from err
         return self.from_positions(out)
+
+    def _schedules(self, z, n, start):
+        """The schedules the segment ``(start mod m, n)`` replays at ``z``: its nearest
+        anchor's, or those recorded at ``z``, which becomes an anchor."""
+        key = (start % self.steps_per_period, n)
+        schedules = self.book.find(key, z)
+        if schedules is None:
+            _, schedules = record_phase_map(
+                self.scene, self.to_positions(z), n, self.steps_per_period, start
+            )
+            self.book.add(key, z, schedules)
+            self.book.n_recorded += 1
+        else:
+            self.book.n_replayed += 1
+        return schedules
+
+    def _replayed(self, z, n, start, tangents=None):
+        """The frozen-step map of ``n`` phase steps from ``start`` at ``z`` (positions; with
+        ``tangents``, also its derivative along them). At an anchor the replay, not the
+        recorded call, is the value, so that the map has no jump there."""
+        return replay_phase_map(
+            self.scene, self.to_positions(z), self._schedules(z, n, start),
+            self.steps_per_period, start, tangents,
+        )  # fmt: skip
 
     def jvp(self, z, v, n=1, start=0) -> np.ndarray:
         """``DP^n(z) v`` for ``v`` (2N-2,) or a block (k, 2N-2), from phase ``start``."""
@@ -293,15 +335,18 @@ class ShapeMap:
             raise ValueError(f"`v` has shape {v.shape}, expected (..., {self.size})")
         positions = self.to_positions(z)
         try:
-            out, dout = tangent_period_map(
-                self.scene,
-                positions,
-                self._positions_tangent(z, block),
-                int(n),
-                self.steps_per_period,
-                start,
-            )
-        except (TangentError, ValueError) as err:
+            if self.frozen_steps:
+                out, dout = self._replayed(z, int(n), int(start), self._positions_tangent(z, block))
+            else:
+                out, dout = tangent_period_map(
+                    self.scene,
+                    positions,
+                    self._positions_tangent(z, block),
+                    int(n),
+                    self.steps_per_period,
+                    start,
+                )
+        except (SimulationError, TangentError, ValueError) as err:
             raise MapError(str(err)) from err
         dz = self._coords_tangent(out, dout)
         return dz[0] if v.ndim == 1 else dz

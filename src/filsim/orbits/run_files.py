@@ -50,6 +50,7 @@ SEARCH_DEFAULTS: dict[str, Any] = {
     "extend_periods": 0,
     "periods": None,
     "jvp_integrator": None,
+    "map_integrator": None,
 }
 OPTIONAL_SEARCH_KEYS = (
     "polish_iter",
@@ -58,6 +59,7 @@ OPTIONAL_SEARCH_KEYS = (
     "extend_periods",
     "periods",
     "jvp_integrator",
+    "map_integrator",
 )
 
 
@@ -73,6 +75,27 @@ def _jvp_map(fmap: ShapeMap, jvp_rtol, integrator) -> ShapeMap | None:
         scene = jmap.scene.replace({"integrator.method": str(integrator)})
         jmap = ShapeMap(scene, jvp_method="tangent", steps_per_period=jmap.steps_per_period)
     return jmap
+
+
+def _search_map(scene, params) -> ShapeMap:
+    """The map the search solves on: rodas4's (a run made with another method is mapped
+    with rodas4, :func:`~filsim.strobe.with_tangent_method`), or with ``map_integrator:
+    ndf`` the NDF with its steps frozen (:mod:`filsim.frozen_steps`), smooth to round-off,
+    for the residuals, the Newton steps' products and the multipliers alike."""
+    steps = int(params["steps_per_period"])
+    if params["map_integrator"] is not None:
+        if params["map_integrator"] != "ndf":
+            raise ValueError(
+                f"`map_integrator` must be 'ndf' or left out, got {params['map_integrator']!r}"
+            )
+        if params["jvp"] != "tangent" or params["jvp_integrator"] is not None:
+            raise ValueError("`map_integrator: ndf` takes `jvp: tangent` and no `jvp_integrator`")
+        scene = scene.replace({"integrator.method": "ndf"})
+        return ShapeMap(scene, jvp_method="tangent", steps_per_period=steps, frozen_steps=True)
+    if params["jvp"] == "tangent" and with_tangent_method(scene) is not scene:
+        print(f"run made with {scene.integrator.method}; the map uses rodas4")
+        scene = with_tangent_method(scene)
+    return ShapeMap(scene, jvp_method=params["jvp"], steps_per_period=steps)
 
 
 def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str | Path) -> None:
@@ -99,7 +122,9 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     with the run's own scene, and appended to the trajectory the seeds and
     closest returns come from: a longer trajectory comes closer to the orbits
     it shadows; 0: the run's period ends only), ``periods`` (solve only the
-    seeds of these periods; absent: all up to ``p_max``).
+    seeds of these periods; absent: all up to ``p_max``), ``map_integrator``
+    (``ndf``: the search's map is the NDF with frozen steps, :func:`_search_map`;
+    absent: rodas4's).
     """
     unknown = sorted(set(params) - set(SEARCH_DEFAULTS))
     if unknown:
@@ -108,14 +133,8 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     run = read_run(run_path)
     rtol = float(params["rtol"])
     scene = scene_from_dataset(run).replace({"integrator.rtol": rtol, "integrator.atol": rtol})
-    if params["jvp"] == "tangent" and with_tangent_method(scene) is not scene:
-        print(f"{run_path}: run made with {scene.integrator.method}; the map uses rodas4")
-        scene = with_tangent_method(scene)
-    fmap = ShapeMap(
-        scene,
-        jvp_method=params["jvp"],
-        steps_per_period=int(params["steps_per_period"]),
-    )
+    fmap = _search_map(scene, params)
+    scene = fmap.scene
     coarse = params["coarse_rtol"]
     jvp_rtol = params["jvp_rtol"]
     extend = int(params["extend_periods"])

@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
-from matplotlib.ticker import NullFormatter  # noqa: E402
+from matplotlib.ticker import FuncFormatter, MaxNLocator, NullFormatter  # noqa: E402
 
 from .mixing_figures import (  # noqa: E402, F401  (the mixing study's figures, re-exported)
     cpdf_figure,
@@ -443,14 +443,24 @@ def _bifurcation_scatter(ax, ds: xr.Dataset, size: float, alpha: float) -> None:
     theta = ds["theta"].values[:, -keep:]
     mub = np.repeat(ds["mubar"].values[:, None], theta.shape[1], axis=1)
     periods = ds["attractor_period"].values
+    # one legend entry per colour: the periods without a colour of their own share one
+    by_colour: dict[str, list[int]] = {}
     for period in sorted(set(int(p) for p in periods)):
-        rows = periods == period
-        text = "chaos" if period == 0 else f"period {period}"
+        by_colour.setdefault(_period_colour(period), []).append(period)
+    for colour, group in by_colour.items():
+        rows = np.isin(periods, group)
+        if group == [0]:
+            text = "chaos"
+        elif len(group) == 1:
+            text = f"period {group[0]}"
+        else:
+            listed = ", ".join(map(str, group[:6])) + (", ..." if len(group) > 6 else "")
+            text = f"periods {listed} ({int(rows.sum())} values)"
         ax.scatter(
             mub[rows].ravel(),
             theta[rows].ravel(),
             s=size,
-            c=_period_colour(period),
+            c=colour,
             alpha=alpha,
             lw=0,
             rasterized=True,
@@ -541,6 +551,11 @@ def bifurcation_figure(
         az = fig.add_subplot(grid[2])
         _bifurcation_scatter(az, zoom, size=3.0, alpha=0.45)
         az.set_xlim(*_log_limits(zoom["mubar"].values, 1.02))
+        # a range inside one decade: linear ticks at round values, labelled
+        lo_z, hi_z = az.get_xlim()
+        ticks = MaxNLocator(nbins=8).tick_values(lo_z, hi_z)
+        az.set_xticks([x for x in ticks if lo_z <= x <= hi_z])
+        az.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x:.3g}"))
         az.xaxis.set_minor_formatter(NullFormatter())
         az.set_xlabel(r"$\bar\mu$ (zoom)")
         title = f"zoom: {zoom.sizes['mubar']} values"
@@ -548,11 +563,21 @@ def bifurcation_figure(
             for lo, hi in ((window["below"], window["first"]), (window["last"], window["above"])):
                 if np.isfinite(lo) and np.isfinite(hi):
                     az.axvspan(lo, hi, color="tab:purple", alpha=0.2, lw=0)
+            kind = (
+                f"window of period {window['target']} and its multiples"
+                if window.get("multiples")
+                else f"period-{window['target']} window"
+            )
+            gaps = (
+                f", {window['gaps']} of its values on chaos or other periods"
+                if window.get("gaps")
+                else ""
+            )
             title += (
-                f"; period-{window['target']} window from {window['first']:.4g} to "
-                f"{window['last']:.4g} (edges shaded: opens between {window['below']:.4g} and "
-                f"{window['first']:.4g}, ends between {window['last']:.4g} and "
-                f"{window['above']:.4g})"
+                f"; {kind} from {window['first']:.4g} to {window['last']:.4g} "
+                f"({window['count']} values{gaps}; edges shaded: opens between "
+                f"{window['below']:.4g} and {window['first']:.4g}, ends between "
+                f"{window['last']:.4g} and {window['above']:.4g})"
             )
         az.set_title(title, fontsize=8)
         handles, labels = az.get_legend_handles_labels()

@@ -197,6 +197,12 @@ def test_search_on_the_frozen_ndf_map(tmp_path):
     assert read_dataset(tmp_path / "cycles_ndf.nc").attrs["cycles.param.map_integrator"] == "ndf"
     np.testing.assert_allclose(found["ndf"], found[None], rtol=1e-5)
     assert 0.9 < found["ndf"][0] < 1.0  # a stable orbit, the slow mode of the buckled shape
+    # the multipliers from a tighter map of their own
+    out = tmp_path / "cycles_floquet.nc"
+    cycles_run_to_file(run, {**params, "map_integrator": "ndf", "floquet_rtol": 1e-12}, out)
+    ds = read_dataset(out)
+    assert ds.attrs["cycles.param.floquet_rtol"] == 1e-12
+    np.testing.assert_allclose(ds["floquet_real"].values[0], found[None], rtol=1e-5)
     with pytest.raises(ValueError, match="map_integrator"):
         cycles_run_to_file(run, {**params, "map_integrator": "rodas4"}, tmp_path / "x.nc")
     with pytest.raises(ValueError, match="jvp_integrator"):

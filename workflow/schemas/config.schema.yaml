@@ -44,6 +44,11 @@ $defs:
           round-off, for residuals, products and multipliers); null - rodas4
         type: [string, "null"]
         enum: [ndf, null]
+      floquet_rtol:
+        description: >
+          map tolerance of the Floquet multipliers' products (rtol = atol); null - rtol
+        type: [number, "null"]
+        exclusiveMinimum: 0
 type: object
 additionalProperties: false
 properties:
@@ -328,7 +333,7 @@ properties:
           divisor_margin: {default: 0.0}
           first_iter: {default: 5}
           # polish_iter, picard_iter, picard_basis, extend_periods, periods,
-          # jvp_integrator and map_integrator have no default: left out they are off, and the
+          # jvp_integrator, map_integrator and floquet_rtol have no default: left out they are off, and the
           # params of searches made
           # before they existed stay unchanged (so those are not rerun)
       points:

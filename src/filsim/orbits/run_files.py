@@ -51,6 +51,7 @@ SEARCH_DEFAULTS: dict[str, Any] = {
     "periods": None,
     "jvp_integrator": None,
     "map_integrator": None,
+    "floquet_rtol": None,
 }
 OPTIONAL_SEARCH_KEYS = (
     "polish_iter",
@@ -60,6 +61,7 @@ OPTIONAL_SEARCH_KEYS = (
     "periods",
     "jvp_integrator",
     "map_integrator",
+    "floquet_rtol",
 )
 
 
@@ -124,7 +126,8 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     it shadows; 0: the run's period ends only), ``periods`` (solve only the
     seeds of these periods; absent: all up to ``p_max``), ``map_integrator``
     (``ndf``: the search's map is the NDF with frozen steps, :func:`_search_map`;
-    absent: rodas4's).
+    absent: rodas4's), ``floquet_rtol`` (the map tolerance of the Floquet
+    multipliers' products; absent: ``rtol``).
     """
     unknown = sorted(set(params) - set(SEARCH_DEFAULTS))
     if unknown:
@@ -157,6 +160,9 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         coarse_map=fmap.with_rtol(float(coarse)) if coarse else None,
         coarse_tol=float(params["coarse_tol"]),
         jvp_map=_jvp_map(fmap, jvp_rtol, params["jvp_integrator"]),
+        floquet_map=fmap.with_rtol(float(params["floquet_rtol"]))
+        if params["floquet_rtol"]
+        else None,
         stall_iter=int(params["stall_iter"]),
         progress=lambda line: print(line, flush=True),
         first_iter=int(params["first_iter"]),

@@ -297,6 +297,7 @@ def periodic_orbit(
     jvp_map=None,
     stall_iter: int = 0,
     relax_periods: int = 0,
+    floquet_map=None,
 ) -> CycleResult:
     """Find a period-``period`` orbit of ``fmap`` near ``x0`` and post-process it.
 
@@ -356,6 +357,10 @@ def periodic_orbit(
         unless a multiplier ``lambda`` is within ``~1e-5`` of 1, while each
         product costs 6x less than at 1e-10.
 
+    floquet_map
+        Optional map whose products give the Floquet multipliers (the same flow at a
+        tighter tolerance, :meth:`ShapeMap.with_rtol`; its steps per period are set to
+        ``fmap``'s); None: ``fmap``.
     relax_periods
         ``k > 0``: every Newton trial point is mapped ``k`` times around the
         orbit (``k p`` periods from the first shooting point; the others are
@@ -486,7 +491,9 @@ def periodic_orbit(
             message += "; an orbit found before (its multipliers reused)"
         elif floquet:
             mult = floquet_multipliers(
-                fmap,
+                fmap
+                if floquet_map is None
+                else floquet_map.with_steps_per_period(_steps_per_period(fmap)),
                 shoot_d,
                 segs,
                 n_eig=floquet,

@@ -610,6 +610,7 @@ def theta_return_map_figure(ds: xr.Dataset, count: int = 4, bins: int = 40):
         lo, hi = float(theta.min()), float(theta.max())
         ax.plot([lo, hi], [lo, hi], "--", color="0.5", lw=0.8)
         ax.set_aspect("equal", adjustable="datalim")
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=5))  # narrow panels: labels must not touch
         ax.set_xlabel(r"$\Theta_n$")
         ax.set_title(
             rf"$\bar\mu$ = {float(ds['mubar'].values[k]):.3g}: {theta.size} period ends" + "\n"

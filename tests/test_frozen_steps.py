@@ -209,3 +209,23 @@ def test_search_on_the_frozen_ndf_map(tmp_path):
         cycles_run_to_file(
             run, {**params, "map_integrator": "ndf", "jvp_integrator": "ndf"}, tmp_path / "x.nc"
         )
+
+
+def test_segment_maps_keep_one_schedule_per_segment(scene, rng):
+    """Multiple shooting gives each segment its own frozen map (own book, wide radius), so
+    two segments at nearby states do not share a schedule, and the plain map is shared."""
+    fmap = ShapeMap(scene, frozen_steps=True)
+    maps = fmap.segment_maps(3)
+    assert len({id(m.book) for m in maps}) == 3 and id(fmap.book) not in {id(m.book) for m in maps}
+    assert all(m.anchor_radius > fmap.anchor_radius for m in maps)
+    z = fmap.from_positions(_bent_positions(scene, rng))
+    near = z + 1e-3 * rng.normal(size=z.size)
+    maps[0].step(z)
+    maps[1].step(near)
+    assert maps[0].book.n_recorded == maps[1].book.n_recorded == 1
+    # a trial state far from the first (0.1 relative) still replays that first schedule
+    far = z * 1.1
+    maps[0].step(far)
+    assert maps[0].book.n_recorded == 1 and maps[0].book.n_replayed == 1
+    plain = ShapeMap(scene)
+    assert plain.segment_maps(2) == [plain, plain]

@@ -63,6 +63,10 @@ from .newton import EPS, MapError
 # maps
 # ==========================================================================
 
+# anchor radius (relative) of the per-segment maps of multiple shooting: wider than a
+# Newton solve's trial steps, so that a solve replays one schedule per segment
+SEGMENT_ANCHOR_RADIUS = 0.5
+
 
 class OrbitMap(Protocol):
     """What :func:`periodic_orbit` needs from a map (see the module docstring)."""
@@ -161,16 +165,19 @@ class ShapeMap:
     the period map.
     frozen_steps: the NDF's steps frozen (:mod:`filsim.frozen_steps`): each
     segment replays the steps and orders recorded at the nearest earlier state
-    of that segment (``book``), so the map is smooth to round-off and its tangent
-    is its exact derivative; needs the NDF. The map then depends on what was
-    evaluated before (the anchors): ``book.clear()`` starts afresh.
+    of that segment within ``anchor_radius`` (relative; ``book``), so the map is
+    smooth to round-off and its tangent is its exact derivative; needs the NDF.
+    The map then depends on what was evaluated before (the anchors):
+    ``book.clear()`` starts afresh; :meth:`segment_maps` gives shooting one map
+    per segment.
     """
 
     scene: Scene
     jvp_method: str = "tangent"
     steps_per_period: int = 1
     frozen_steps: bool = False
-    book: ScheduleBook = field(default_factory=ScheduleBook, init=False, compare=False, repr=False)
+    anchor_radius: float = 1e-3
+    book: ScheduleBook = field(init=False, compare=False, repr=False)
 
     def __post_init__(self):
         if self.scene.filament.dim != 2:
@@ -186,6 +193,7 @@ class ShapeMap:
                 f"`jvp_method` = 'tangent' needs one of {list(TANGENT_METHODS)}, "
                 f"the scene has {self.scene.integrator.method!r}; use jvp_method='fd'"
             )
+        object.__setattr__(self, "book", ScheduleBook(radius=float(self.anchor_radius)))
         if self.frozen_steps and resolve_method(self.scene.integrator.method) != "ndf":
             raise ValueError(
                 f"`frozen_steps` needs the NDF, the scene has {self.scene.integrator.method!r}"
@@ -199,6 +207,16 @@ class ShapeMap:
     def with_steps_per_period(self, steps: int) -> ShapeMap:
         """The same flow with ``steps`` map steps per period."""
         return dataclasses.replace(self, steps_per_period=int(steps))
+
+    def segment_maps(self, m: int) -> list[ShapeMap]:
+        """Maps for ``m`` shooting segments: with frozen steps, one per segment, each with
+        an empty book and a wide anchor radius (:data:`SEGMENT_ANCHOR_RADIUS`): a segment
+        replays the schedule of its first state through a whole Newton solve, so the
+        solve sees one smooth map, and a new solve (new maps) records afresh at its start.
+        Without frozen steps, this map ``m`` times."""
+        if not self.frozen_steps:
+            return [self] * m
+        return [dataclasses.replace(self, anchor_radius=SEGMENT_ANCHOR_RADIUS) for _ in range(m)]
 
     # ---- layout ------------------------------------------------------
     @property

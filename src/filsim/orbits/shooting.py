@@ -90,6 +90,20 @@ def _steps_per_period(fmap) -> int:
     return int(getattr(fmap, "steps_per_period", 1))
 
 
+# solves of a frozen-step map from its own solution (new schedules) before giving up
+REANCHOR_ROUNDS = 3
+
+
+def _segment_maps(fmap, m: int) -> list:
+    """One map per shooting segment: a map whose value depends on what it evaluated
+    before (the frozen-step NDF's anchors, :meth:`ShapeMap.segment_maps`) gets one
+    of its own for each segment, so that a segment always replays the steps recorded
+    at its own first state; other maps are shared."""
+    if hasattr(fmap, "segment_maps"):
+        return fmap.segment_maps(m)
+    return [fmap] * m
+
+
 def _shooting_functions(fmap, segments, size):
     """``F(X)`` and ``J(X) V`` of multiple shooting: ``F_k = P^{q_k}(z_k) - z_{k+1}`` (cyclic).
 
@@ -98,10 +112,11 @@ def _shooting_functions(fmap, segments, size):
     """
     m = len(segments)
     starts = segment_starts(segments)
+    maps = _segment_maps(fmap, m)
 
     def residual(flat):
         pts = flat.reshape(m, size)
-        images = [fmap.step(pts[k], segments[k], start=int(starts[k])) for k in range(m)]
+        images = [maps[k].step(pts[k], segments[k], start=int(starts[k])) for k in range(m)]
         return np.concatenate([fmap.difference(images[k], pts[(k + 1) % m]) for k in range(m)])
 
     if not fmap.has_jvp:
@@ -112,7 +127,7 @@ def _shooting_functions(fmap, segments, size):
         vs = vflat.reshape(m, size)
         return np.concatenate(
             [
-                fmap.jvp(pts[k], vs[k], segments[k], start=int(starts[k])) - vs[(k + 1) % m]
+                maps[k].jvp(pts[k], vs[k], segments[k], start=int(starts[k])) - vs[(k + 1) % m]
                 for k in range(m)
             ]
         )
@@ -137,12 +152,13 @@ def _condensed_shooting(fmap, segments, size):
     """
     m = len(segments)
     starts = segment_starts(segments)
+    maps = _segment_maps(fmap, m)
 
     def chain(pts, v, drive=None):
         """``[v, A_0 v (+F_0), A_1(...) (+F_1), ...]`` (m+1 rows); the last closes on row 0."""
         rows = [v]
         for k in range(m):
-            nxt = fmap.jvp(pts[k], rows[-1], segments[k], start=int(starts[k]))
+            nxt = maps[k].jvp(pts[k], rows[-1], segments[k], start=int(starts[k]))
             if drive is not None:
                 nxt = nxt + drive[k]
             rows.append(np.asarray(nxt, dtype=np.float64))
@@ -243,11 +259,12 @@ def floquet_multipliers(
     size = pts.shape[1]
 
     starts = segment_starts(segments)
+    maps = _segment_maps(fmap, len(segments))
 
     def matvec(v):
         v = np.asarray(v, dtype=np.float64).reshape(-1, size)
-        for z, q, o in zip(pts, segments, starts, strict=True):
-            v = np.atleast_2d(fmap.jvp(z, v if v.shape[0] > 1 else v[0], q, start=int(o)))
+        for z, q, o, seg_map in zip(pts, segments, starts, maps, strict=True):
+            v = np.atleast_2d(seg_map.jvp(z, v if v.shape[0] > 1 else v[0], q, start=int(o)))
         return v
 
     if size <= dense_max or n_eig >= size - 1:
@@ -404,10 +421,18 @@ def periodic_orbit(
     def relaxer(the_map):
         if relax_periods <= 0:
             return None
+        # a frozen-step map: the turns and the chain replay the schedules of the solve's
+        # first trial point, so that the relaxed residual is smooth too
+        turns_map, *chain_maps = _segment_maps(the_map, len(segments))
 
         def relax(flat):
-            first = the_map.step(flat[:size], int(relax_periods) * n_steps, start=0)
-            return _chain_points(the_map, first, segments).ravel()
+            current = turns_map.step(flat[:size], int(relax_periods) * n_steps, start=0)
+            pts = [current]
+            for q, o, seg_map in zip(
+                segments[:-1], segment_starts(segments), chain_maps, strict=False
+            ):
+                pts.append(seg_map.step(pts[-1], q, start=int(o)))
+            return np.stack(pts).ravel()
 
         return relax
 
@@ -445,6 +470,17 @@ def periodic_orbit(
         used = sum(r.n_iter for r in stages)
         res = solve(fmap, x_start, tol, max(max_iter - used, 1), trust_radius, jvp_map)
         stages.append(res)
+        # a frozen-step map converged with the schedules of the solve's first states:
+        # solved again from the solution, whose own schedules it records, until the map
+        # of the solution's own steps has it within tol (usually at once)
+        for _ in range(REANCHOR_ROUNDS if getattr(fmap, "frozen_steps", False) else 0):
+            if not res.success:
+                break
+            used = sum(r.n_iter for r in stages)
+            res = solve(fmap, res.x, tol, max(max_iter - used, 4), trust_radius, jvp_map)
+            stages.append(res)
+            if res.n_iter == 0:
+                break
     shoot = res.x.reshape(m, size)
     history = tuple(h for r in stages for h in r.history)
     common = dict(

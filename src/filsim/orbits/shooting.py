@@ -14,6 +14,7 @@ N <= 32).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -470,17 +471,26 @@ def periodic_orbit(
         used = sum(r.n_iter for r in stages)
         res = solve(fmap, x_start, tol, max(max_iter - used, 1), trust_radius, jvp_map)
         stages.append(res)
-        # a frozen-step map converged with the schedules of the solve's first states:
-        # solved again from the solution, whose own schedules it records, until the map
-        # of the solution's own steps has it within tol (usually at once)
-        for _ in range(REANCHOR_ROUNDS if getattr(fmap, "frozen_steps", False) else 0):
-            if not res.success:
-                break
-            used = sum(r.n_iter for r in stages)
-            res = solve(fmap, res.x, tol, max(max_iter - used, 4), trust_radius, jvp_map)
-            stages.append(res)
-            if res.n_iter == 0:
-                break
+        # a frozen-step map converged with the schedules of the solve's first states,
+        # one set per segment: the segments' maps differ by their integration error,
+        # which a period at large mubar amplifies to 1e-2 (at sigma 1, mubar 1.67e6 a
+        # period-1 orbit came out as "period 3" that way). So the solution counts only
+        # once the schedules recorded at its own points (the NDF's own adaptive steps)
+        # hold it within tol without another iteration; solved again from it until then
+        if getattr(fmap, "frozen_steps", False) and res.success:
+            for _ in range(REANCHOR_ROUNDS):
+                used = sum(r.n_iter for r in stages)
+                res = solve(fmap, res.x, tol, max(max_iter - used, 4), trust_radius, jvp_map)
+                stages.append(res)
+                if not res.success or res.n_iter == 0:
+                    break
+            if res.success and res.n_iter > 0:
+                res = dataclasses.replace(
+                    res,
+                    success=False,
+                    message=f"{res.message}; but not with the steps recorded at its own "
+                    f"points after {REANCHOR_ROUNDS} rounds",
+                )
     shoot = res.x.reshape(m, size)
     history = tuple(h for r in stages for h in r.history)
     common = dict(

@@ -221,12 +221,15 @@ cycles:
                           # segment amplifies perturbations and the integrator's error
     coarse_rtol: 1.0e-8   # map tolerance while |F|/|X| > coarse_tol
     coarse_tol: 1.0e-3
-    map_integrator: ndf   # the NDF with frozen steps (docs/orbits.md): smooth to round-off, its
-                          # tangent exact; 5-33x less CPU than rodas4's map on the cells measured
-    floquet_rtol: 1.0e-12 # the multipliers' own map: at 1e-10 the NDF's second multiplier of the
-                          # period-3 orbit is 1 % off, at 1e-12 0.2 % (docs/orbits.md)
-    # jvp_rtol: the products at rtol (left out): with the NDF's 1e-8 products Newton
-    # converged linearly (15 iterations against 6-8 at sigma 1.25, mubar 3.35e5)
+    jvp_rtol: 1.0e-8      # map tolerance of the Newton steps' Jacobian-vector products (the
+                          # residual and the Floquet multipliers use rtol)
+    # The frozen-step NDF map (docs/orbits.md, "The NDF with frozen steps") runs this whole
+    # stage in 44 min of CPU instead of about 6.4 h, but confirms period 1 at 19 of the
+    # paper's 47 cells where rodas4's map confirms 23 (its Newton stalls at 5e-7 to 1e-4 on
+    # four buckled near returns): to use it, switch on the two lines below (and leave
+    # out jvp_rtol: with the NDF's 1e-8 products Newton converged linearly)
+    # map_integrator: ndf
+    # floquet_rtol: 1.0e-12
   points:                 # searches that go further than `search` at single grid points
     - sigma: 1.0          # the paper's fig.-3 point (period 3 claimed there): periods up
       mubar: 1.67e+6      # to 6 with two seeds each

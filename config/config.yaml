@@ -223,7 +223,7 @@ cycles:
     coarse_tol: 1.0e-3
     jvp_rtol: 1.0e-8      # map tolerance of the Newton steps' Jacobian-vector products (the
                           # residual and the Floquet multipliers use rtol)
-    # The frozen-step NDF map (docs/orbits.md, "The NDF with frozen steps") runs this whole
+    # The frozen-step NDF map (docs/orbits.md, "The search") runs this whole
     # stage in 44 min of CPU instead of about 6.4 h, but confirms period 1 at 19 of the
     # paper's 47 cells where rodas4's map confirms 23 (its Newton stalls at 5e-7 to 1e-4 on
     # four buckled near returns): to use it, switch on the two lines below (and leave

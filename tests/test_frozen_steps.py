@@ -1,4 +1,4 @@
-"""The NDF's map with its steps frozen (filsim.frozen_steps, filsim.integrate.bdf.replay):
+"""The NDF's map with its steps frozen (filsim.frozen_steps, filsim.integrate.ndf_replay.replay):
 recorded, it is the adaptive map to the bit; replayed, it is smooth, its tangent is its
 exact derivative, and Newton on it converges to round-off where the adaptive map stalls."""
 

@@ -5,7 +5,7 @@ step-control decisions: a perturbation of 1e-5 already changes how many steps
 land on the period end or when the order changes, so the map jumps at about
 the tolerance and Newton on it stalls there (``tests/test_ndf_tangent.py``).
 Recording the steps and orders of one evaluation (a *schedule*) and replaying
-them at nearby states (:func:`filsim.integrate.bdf.replay`, each corrector
+them at nearby states (:func:`filsim.integrate.ndf_replay.replay`, each corrector
 solved to round-off) gives a fixed sequence of NDF steps: a discrete map that
 is smooth in the state, whose tangent (the NDF's variational step with the same
 matrix shift) is its exact derivative, and whose accuracy is the recorded
@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from .integrate import bdf, resolve_method
 from .integrate._common import C_STEPS, N_COUNTERS, STATUS_MESSAGES, STATUS_OK
+from .integrate.ndf_replay import replay
 from .model.jacobian import W_LOCAL
 from .scene import Scene
 from .simulate import SimulationError, _check_initial_state
@@ -160,7 +161,7 @@ def replay_phase_map(
             if history is None or (k0 + k - 1) % m == 0:
                 history = bdf.new_history(y.size)
             schedule = np.ascontiguousarray(schedules[k - 1], dtype=np.float64)
-            status, t_reached = bdf.replay(
+            status, t_reached = replay(
                 y, times[k - 1], times[k], integ.rtol, integ.atol, fparams, iparams, counters,
                 history, schedule, schedule.shape[0], vecs, vdiffs,
             )  # fmt: skip

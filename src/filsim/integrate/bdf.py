@@ -105,18 +105,41 @@ from ._common import (
     min_step,
 )
 from .banded import band_matvec
+from .ndf_differences import (
+    ALPHA,
+    ERROR_CONST,
+    GAMMA,
+    H_BAND_FACTORS,
+    H_EQUAL,
+    H_ERR_PREV,
+    H_ERROR_FAILS,
+    H_HEAD,
+    H_NEWTON_FAILS,
+    H_ONE_ITERATION,
+    H_ORDER,
+    H_ORDER_PREV,
+    H_RATE,
+    H_STEP,
+    H_STEP_PREV,
+    H_TIME,
+    H_VALID,
+    H_WANTED,
+    KAPPA,
+    MAX_ORDER,
+    accept_differences,
+    history_holds,
+    new_history,
+    predict,
+    rescale_differences,
+    rescale_matrix,
+    rescale_tangents,
+    start_differences,
+)
 from .newton_matrix import FACTOR_BLOCKS, FACTOR_FAILED, assemble_and_factor, solve
 
-MAX_ORDER = 5
 ORDER = MAX_ORDER  # the order the registry reports: the highest used
 NEWTON_MAXITER = 4
 NEWTON_TOL = 0.1
-# Klopfenstein's NDF coefficients, kappa_k for k = 1..5 (index 0 unused; the
-# order-5 formula is the BDF, as in Shampine & Reichelt).
-KAPPA = np.array([0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0])
-GAMMA = np.array([0.0] + [sum(1.0 / i for i in range(1, k + 1)) for k in range(1, MAX_ORDER + 1)])
-ALPHA = (1.0 - KAPPA) * GAMMA
-ERROR_CONST = KAPPA * GAMMA + 1.0 / np.arange(1, MAX_ORDER + 2)
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 # a remainder of up to this fraction of the planned steps is spread over them
@@ -129,25 +152,6 @@ OPT_TWO_ITERATIONS = 2  # no memory of the contraction rate: at least two iterat
 OPT_KEEP_MATRIX = 4  # keep the factorisation while c = h / alpha_k is unchanged
 OPT_RESTART = 8  # ignore the history: restart at order 1 on every call
 OPT_HOLD_STEP = 16  # change the step only after order + 1 equal steps or a rejection
-
-# The history (one float64 array, :func:`new_history`): a header, then the
-# backward differences D[0..MAX_ORDER + 2] row by row.
-H_VALID = 0  # 1.0 when the rest describes the state at H_TIME
-H_TIME = 1
-H_ORDER = 2
-H_STEP = 3  # the step the differences are spaced by
-H_EQUAL = 4  # steps taken at that step since it last changed
-H_WANTED = 5  # the step the controller asked for (H_STEP is it fitted to the interval)
-H_RATE = 6  # remembered Newton contraction factor rate / (1 - rate)
-H_ERR_PREV = 7  # the last accepted step's error norm (kept above ERR_FLOOR), its step
-H_STEP_PREV = 8  # and its order, for the predictive step control
-H_ORDER_PREV = 9
-# diagnostics, added up over the history's life (not read by the kernel)
-H_NEWTON_FAILS = 10  # attempts rejected because Newton did not converge
-H_ERROR_FAILS = 11  # attempts rejected by the error test
-H_BAND_FACTORS = 12  # factorisations that fell back on the banded LU
-H_ONE_ITERATION = 13  # accepted steps whose Newton iteration stopped after one solve
-H_HEAD = 16
 
 
 def no_tangents(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -168,59 +172,6 @@ def new_schedule(cap: int) -> np.ndarray:
 def tangent_differences(m: int, n: int) -> np.ndarray:
     """The tangents' differences for ``m`` tangents of ``n`` unknowns (see :func:`advance`)."""
     return np.zeros((MAX_ORDER + 3, m, n))
-
-
-def new_history(n: int) -> np.ndarray:
-    """An empty history for a state of ``n`` unknowns (the first call starts afresh)."""
-    return np.zeros(H_HEAD + (MAX_ORDER + 3) * n)
-
-
-@njit(cache=True, error_model="numpy")
-def rescale_matrix(order, factor, out):
-    """Write into ``out[1:k+1, 1:k+1]`` the map of differences at step h to step ``factor h``.
-
-    The differences ``D[0..k]`` define the polynomial ``P(t_n + s h) =
-    sum_m binom(s + m - 1, m) D[m]``; it is sampled at ``t_n - j factor h``
-    (``j = 0..k``) and differenced again: ``D_new[q] = sum_m out[q, m] D[m]``
-    for ``q, m >= 1`` (``D[0] = y_n`` is unchanged).
-    """
-    k = order
-    samples = np.empty((k + 1, k + 1))  # samples[j, m] = binom(-j factor + m - 1, m)
-    for j in range(k + 1):
-        s = -j * factor
-        term = 1.0
-        samples[j, 0] = 1.0
-        for m in range(1, k + 1):
-            term *= (s + m - 1) / m
-            samples[j, m] = term
-    for q in range(1, k + 1):
-        for m in range(1, k + 1):
-            acc = 0.0
-            binom = 1.0
-            for j in range(q + 1):
-                # (-1)^j binom(q, j)
-                acc += (binom if j % 2 == 0 else -binom) * samples[j, m]
-                binom = binom * (q - j) / (j + 1)
-            out[q, m] = acc
-
-
-@njit(cache=True, error_model="numpy")
-def rescale_differences(diffs, order, factor, work, scratch):
-    """Re-sample ``diffs[1:k+1]`` (backward differences) to step ``factor h``."""
-    k = order
-    rescale_matrix(k, factor, work)
-    n = diffs.shape[1]
-    for q in range(1, k + 1):
-        row = scratch[q]
-        for i in range(n):
-            row[i] = 0.0
-        for m in range(1, k + 1):
-            coef = work[q, m]
-            src = diffs[m]
-            for i in range(n):
-                row[i] += coef * src[i]
-    for q in range(1, k + 1):
-        diffs[q, :] = scratch[q]
 
 
 @njit(cache=True, error_model="numpy")
@@ -294,31 +245,13 @@ def _newton(
 
 
 @njit(cache=True, error_model="numpy")
-def _rescale_tangents(vdiffs, n_vec, order, work, scratch):
-    """Re-sample the tangents' differences with the matrix :func:`rescale_differences` just
-    left in ``work`` (the same linear map as the state's)."""
-    n = vdiffs.shape[2]
-    for v in range(n_vec):
-        for q in range(1, order + 1):
-            row = scratch[q]
-            for i in range(n):
-                row[i] = 0.0
-            for m in range(1, order + 1):
-                coef = work[q, m]
-                for i in range(n):
-                    row[i] += coef * vdiffs[m, v, i]
-        for q in range(1, order + 1):
-            vdiffs[q, v, :] = scratch[q]
-
-
-@njit(cache=True, error_model="numpy")
 def _refit(remaining, h_wanted, h, diffs, vdiffs, n_vec, order, work, scratch, t_scratch):
     """``(steps, h_new)``: whole steps near ``h_wanted`` over ``remaining``, and the state's
     and the tangents' differences re-sampled from ``h`` to ``h_new``."""
     steps = _steps_to(remaining, h_wanted)
     h_new = remaining / steps
     rescale_differences(diffs, order, h_new / h, work, scratch)
-    _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
+    rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
     return steps, h_new
 
 
@@ -365,38 +298,6 @@ def _tangent_step(
             vecs[v, i] = v_pred[i] + v_rhs[i]
             vdiffs[0, v, i] = vecs[v, i]
     return STATUS_OK
-
-
-@njit(cache=True, error_model="numpy")
-def _predict(diffs, order, rtol, atol, y_pred, psi, weights):
-    """The predictor ``y_pred``, the history term ``psi`` (over ``alpha_k``) and the
-    Newton norm's weights, in one pass over the differences."""
-    inv_a = 1.0 / ALPHA[order]
-    for i in range(diffs.shape[1]):
-        yp = diffs[0, i]
-        ps = 0.0
-        for j in range(1, order + 1):
-            v = diffs[j, i]
-            yp += v
-            ps += GAMMA[j] * v
-        y_pred[i] = yp
-        psi[i] = ps * inv_a
-        weights[i] = 1.0 / (atol + rtol * abs(yp))
-
-
-@njit(cache=True, error_model="numpy")
-def _accept_differences(diffs, order, corr, y_new):
-    """Update the differences by an accepted step whose correction is ``corr``."""
-    n = diffs.shape[1]
-    for i in range(n):
-        d = corr[i]
-        diffs[order + 2, i] = d - diffs[order + 1, i]
-        diffs[order + 1, i] = d
-    for j in range(order, 0, -1):
-        for i in range(n):
-            diffs[j, i] += diffs[j + 1, i]
-    # D[0] is the accepted state itself, to the bit (a later call checks it)
-    diffs[0, :] = y_new
 
 
 @njit(cache=True, error_model="numpy")
@@ -532,12 +433,7 @@ def advance(
     t = t0
     if not t1 > t0:
         return STATUS_OK, h, t
-    resume = (options & OPT_RESTART) == 0 and history[H_VALID] == 1.0 and history[H_TIME] == t0
-    if resume:
-        for i in range(n):
-            if diffs[0, i] != y[i]:
-                resume = False
-                break
+    resume = (options & OPT_RESTART) == 0 and history_holds(history, t0, y)
     history[H_VALID] = 0.0
     if resume:
         order = int(history[H_ORDER])
@@ -555,18 +451,7 @@ def advance(
             return STATUS_NOT_FINITE, 0.0, t
         h = initial_step(t, y, f_eval, t1, rtol, atol, fparams, iparams, y_new, psi, counters)
         order = 1
-        diffs[:, :] = 0.0
-        diffs[0, :] = y
-        for i in range(n):
-            diffs[1, i] = h * f_eval[i]
-        if n_vec > 0:
-            vdiffs[:, :, :] = 0.0
-            jacobian_band(t, y, fparams, iparams, t_jac)
-            for v in range(n_vec):
-                vdiffs[0, v, :] = vecs[v]
-                band_matvec(t_jac, vecs[v], v_rhs, n, half)
-                for i in range(n):
-                    vdiffs[1, v, i] = h * v_rhs[i]
+        start_differences(t, y, h, f_eval, diffs, vecs, vdiffs, fparams, iparams, t_jac, v_rhs)
         n_equal = 0
         h_wanted = h
         fac_memory = 1.0  # unknown: the first iteration counts only if its correction is tiny
@@ -593,7 +478,7 @@ def advance(
         if h < min_step(t):
             return STATUS_STEP_COLLAPSE, h, t
         t_new = t1 if steps_left == 1 else t + h
-        _predict(diffs, order, rtol, atol, y_pred, psi, weights)
+        predict(diffs, order, rtol, atol, y_pred, psi, weights)
         c = h / ALPHA[order]
         inv_c = 1.0 / c
         converged = False
@@ -711,7 +596,7 @@ def advance(
                 return status_t, h, t
         y[:] = y_new
         n_equal += 1
-        _accept_differences(diffs, order, corr, y_new)
+        accept_differences(diffs, order, corr, y_new)
         # the step the error allows at this order: the standard proposal, and
         # where the last step had the same order, the predictive one (its error
         # constant changes as it did over the last step); the smaller of the two
@@ -777,7 +662,16 @@ def advance(
     return STATUS_OK, h_wanted, t
 
 
+# re-exported from .ndf_differences: the formulas' coefficients and the history's layout
 __all__ = [
+    "ALPHA",
+    "ERROR_CONST",
+    "GAMMA",
+    "H_HEAD",
+    "H_TIME",
+    "H_VALID",
+    "KAPPA",
+    "MAX_ORDER",
     "OPT_BAND_LU",
     "OPT_KEEP_MATRIX",
     "OPT_RESTART",

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..model.jacobian import W_LOCAL, jacobian_band
+from ..model.jacobian import W_LOCAL
 from ..model.rhs import I_DIM, rhs
 from ._common import (
     C_RHS,
@@ -24,8 +24,8 @@ from ._common import (
     STATUS_STEP_COLLAPSE,
     all_finite,
 )
-from .banded import band_matvec
-from .bdf import (
+from .bdf import _tangent_step, _weighted_norm
+from .ndf_differences import (
     ALPHA,
     H_HEAD,
     H_ORDER,
@@ -33,12 +33,12 @@ from .bdf import (
     H_TIME,
     H_VALID,
     MAX_ORDER,
-    _accept_differences,
-    _predict,
-    _rescale_tangents,
-    _tangent_step,
-    _weighted_norm,
+    accept_differences,
+    history_holds,
+    predict,
     rescale_differences,
+    rescale_tangents,
+    start_differences,
 )
 from .newton_matrix import FACTOR_FAILED, assemble_and_factor, solve
 
@@ -108,12 +108,7 @@ def replay(
     t = t0
     if n_steps < 1 or not t1 > t0:
         return STATUS_OK, t
-    resume = history[H_VALID] == 1.0 and history[H_TIME] == t0
-    if resume:
-        for i in range(n):
-            if diffs[0, i] != y[i]:
-                resume = False
-                break
+    resume = history_holds(history, t0, y)
     history[H_VALID] = 0.0
     if resume:
         order = int(history[H_ORDER])
@@ -126,18 +121,7 @@ def replay(
         counters[C_RHS] += 1
         if not all_finite(f_eval):
             return STATUS_NOT_FINITE, t
-        diffs[:, :] = 0.0
-        diffs[0, :] = y
-        for i in range(n):
-            diffs[1, i] = h * f_eval[i]
-        if n_vec > 0:
-            vdiffs[:, :, :] = 0.0
-            jacobian_band(t, y, fparams, iparams, t_jac)
-            for v in range(n_vec):
-                vdiffs[0, v, :] = vecs[v]
-                band_matvec(t_jac, vecs[v], v_rhs, n, half)
-                for i in range(n):
-                    vdiffs[1, v, i] = h * v_rhs[i]
+        start_differences(t, y, h, f_eval, diffs, vecs, vdiffs, fparams, iparams, t_jac, v_rhs)
     newton_tol = REPLAY_TOL / rtol
     for step in range(n_steps):
         h_step = schedule[step, 0]
@@ -147,10 +131,10 @@ def replay(
             # rejections): the same polynomial, sampled at the new spacing
             order = order_step
             rescale_differences(diffs, order, h_step / h, work, scratch)
-            _rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
+            rescale_tangents(vdiffs, n_vec, order, work, t_scratch)
             h = h_step
         t_new = t1 if step == n_steps - 1 else t + h
-        _predict(diffs, order, rtol, atol, y_pred, psi, weights)
+        predict(diffs, order, rtol, atol, y_pred, psi, weights)
         inv_c = ALPHA[order] / h
         corr[:] = 0.0
         converged = False
@@ -195,7 +179,7 @@ def replay(
             if status_t != STATUS_OK:
                 return status_t, t
         y[:] = y_new
-        _accept_differences(diffs, order, corr, y_new)
+        accept_differences(diffs, order, corr, y_new)
         t = t_new
     # what a following replay call needs to go on from here (not an advance call: the
     # controller's memory is not kept)

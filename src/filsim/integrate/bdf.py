@@ -301,6 +301,52 @@ def _tangent_step(
 
 
 @njit(cache=True, error_model="numpy")
+def newton_scratch(n, dim):
+    """Scratch of :func:`~.newton_matrix.assemble_and_factor` for ``n`` unknowns (0: none):
+    ``(jac, row_sums, blocks, lu, pivots, row_end)``."""
+    n_beads = n // dim
+    half = 3 * dim - 1
+    return (
+        np.empty((n, 2 * half + 1)),
+        np.zeros((n_beads, dim, dim)),
+        np.zeros((n_beads, 5, dim, dim)),
+        np.zeros((n, 3 * half + 1)),
+        np.zeros(n, dtype=np.int64),
+        np.empty(n, dtype=np.int64),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def step_scratch(n):
+    """Vectors of one NDF step (``y_pred, y_new, psi, corr, delta, f_eval, weights``), the
+    re-sampling's rows and its matrix (``scratch, work``)."""
+    return (
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty((MAX_ORDER + 1, n)),
+        np.zeros((MAX_ORDER + 1, MAX_ORDER + 1)),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def tangent_scratch(n_vec, n, n_counters):
+    """Scratch of the tangents' step, ``(v_pred, v_rhs, t_scratch, t_counters)``: empty when
+    there are no tangents, so that a plain call does not pay for it."""
+    n_t = n if n_vec > 0 else 0
+    return (
+        np.empty(n_t),
+        np.empty(n_t),
+        np.empty((MAX_ORDER + 1, n_t)),
+        np.zeros(n_counters, dtype=np.int64),
+    )
+
+
+@njit(cache=True, error_model="numpy")
 def _steps_to(remaining, wanted):
     """How many equal steps cover ``remaining`` with steps near ``wanted``."""
     ratio = remaining / wanted
@@ -395,41 +441,18 @@ def advance(
     n = y.shape[0]
     dim = iparams[I_DIM]
     n_beads = n // dim
-    half = 3 * dim - 1
     use_band = (options & OPT_BAND_LU) != 0
     two_iterations = (options & OPT_TWO_ITERATIONS) != 0
     keep_matrix = (options & OPT_KEEP_MATRIX) != 0
     hold_step = (options & OPT_HOLD_STEP) != 0
-    jac = np.empty((n, 2 * half + 1))
-    row_sums = np.zeros((n_beads, dim, dim))
-    blocks = np.zeros((n_beads, 5, dim, dim))
-    lu = np.zeros((n, 3 * half + 1))
-    pivots = np.zeros(n, dtype=np.int64)
-    row_end = np.empty(n, dtype=np.int64)
+    jac, row_sums, blocks, lu, pivots, row_end = newton_scratch(n, dim)
+    y_pred, y_new, psi, corr, delta, f_eval, weights, scratch, work = step_scratch(n)
     diffs = history[H_HEAD:].reshape((MAX_ORDER + 3, n))
-    scratch = np.empty((MAX_ORDER + 1, n))
-    work = np.zeros((MAX_ORDER + 1, MAX_ORDER + 1))
-    y_pred = np.empty(n)
-    y_new = np.empty(n)
-    psi = np.empty(n)
-    corr = np.empty(n)
-    delta = np.empty(n)
-    f_eval = np.empty(n)
-    weights = np.empty(n)
     n_vec = vecs.shape[0]
-    # the tangents' scratch, empty when there are none (every plain call allocates it)
-    n_t = n if n_vec > 0 else 0
-    beads_t = n_beads if n_vec > 0 else 0
-    t_jac = np.empty((n_t, 2 * half + 1))
-    t_row_sums = np.zeros((beads_t, dim, dim))
-    t_blocks = np.zeros((beads_t, 5, dim, dim))
-    t_lu = np.zeros((n_t, 3 * half + 1))
-    t_pivots = np.zeros(n_t, dtype=np.int64)
-    t_row_end = np.empty(n_t, dtype=np.int64)
-    t_counters = np.zeros(counters.shape[0], dtype=np.int64)
-    t_scratch = np.empty((MAX_ORDER + 1, n_t))
-    v_pred = np.empty(n_t)
-    v_rhs = np.empty(n_t)
+    t_jac, t_row_sums, t_blocks, t_lu, t_pivots, t_row_end = newton_scratch(
+        n if n_vec > 0 else 0, dim
+    )
+    v_pred, v_rhs, t_scratch, t_counters = tangent_scratch(n_vec, n, counters.shape[0])
     t = t0
     if not t1 > t0:
         return STATUS_OK, h, t

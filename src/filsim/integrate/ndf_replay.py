@@ -24,7 +24,7 @@ from ._common import (
     STATUS_STEP_COLLAPSE,
     all_finite,
 )
-from .bdf import _tangent_step, _weighted_norm
+from .bdf import _tangent_step, _weighted_norm, newton_scratch, step_scratch, tangent_scratch
 from .ndf_differences import (
     ALPHA,
     H_HEAD,
@@ -75,36 +75,14 @@ def replay(
     n = y.shape[0]
     dim = iparams[I_DIM]
     n_beads = n // dim
-    half = 3 * dim - 1
-    jac = np.empty((n, 2 * half + 1))
-    row_sums = np.zeros((n_beads, dim, dim))
-    blocks = np.zeros((n_beads, 5, dim, dim))
-    lu = np.zeros((n, 3 * half + 1))
-    pivots = np.zeros(n, dtype=np.int64)
-    row_end = np.empty(n, dtype=np.int64)
+    jac, row_sums, blocks, lu, pivots, row_end = newton_scratch(n, dim)
+    y_pred, y_new, psi, corr, delta, f_eval, weights, scratch, work = step_scratch(n)
     diffs = history[H_HEAD:].reshape((MAX_ORDER + 3, n))
-    scratch = np.empty((MAX_ORDER + 1, n))
-    work = np.zeros((MAX_ORDER + 1, MAX_ORDER + 1))
-    y_pred = np.empty(n)
-    y_new = np.empty(n)
-    psi = np.empty(n)
-    corr = np.empty(n)
-    delta = np.empty(n)
-    f_eval = np.empty(n)
-    weights = np.empty(n)
     n_vec = vecs.shape[0]
-    n_t = n if n_vec > 0 else 0
-    beads_t = n_beads if n_vec > 0 else 0
-    t_jac = np.empty((n_t, 2 * half + 1))
-    t_row_sums = np.zeros((beads_t, dim, dim))
-    t_blocks = np.zeros((beads_t, 5, dim, dim))
-    t_lu = np.zeros((n_t, 3 * half + 1))
-    t_pivots = np.zeros(n_t, dtype=np.int64)
-    t_row_end = np.empty(n_t, dtype=np.int64)
-    t_counters = np.zeros(counters.shape[0], dtype=np.int64)
-    t_scratch = np.empty((MAX_ORDER + 1, n_t))
-    v_pred = np.empty(n_t)
-    v_rhs = np.empty(n_t)
+    t_jac, t_row_sums, t_blocks, t_lu, t_pivots, t_row_end = newton_scratch(
+        n if n_vec > 0 else 0, dim
+    )
+    v_pred, v_rhs, t_scratch, t_counters = tangent_scratch(n_vec, n, counters.shape[0])
     t = t0
     if n_steps < 1 or not t1 > t0:
         return STATUS_OK, t

@@ -78,38 +78,32 @@ def rescale_matrix(order, factor, out):
 @njit(cache=True, error_model="numpy")
 def rescale_differences(diffs, order, factor, work, scratch):
     """Re-sample ``diffs[1:k+1]`` (backward differences) to step ``factor h``."""
-    k = order
-    rescale_matrix(k, factor, work)
-    n = diffs.shape[1]
-    for q in range(1, k + 1):
+    rescale_matrix(order, factor, work)
+    _resample(diffs, order, work, scratch)
+
+
+@njit(cache=True, error_model="numpy")
+def _resample(rows, order, work, scratch):
+    """``rows[1:k+1] = work[1:k+1, 1:k+1] @ rows[1:k+1]``, through ``scratch``."""
+    n = rows.shape[1]
+    for q in range(1, order + 1):
         row = scratch[q]
         for i in range(n):
             row[i] = 0.0
-        for m in range(1, k + 1):
+        for m in range(1, order + 1):
             coef = work[q, m]
-            src = diffs[m]
             for i in range(n):
-                row[i] += coef * src[i]
-    for q in range(1, k + 1):
-        diffs[q, :] = scratch[q]
+                row[i] += coef * rows[m, i]
+    for q in range(1, order + 1):
+        rows[q, :] = scratch[q]
 
 
 @njit(cache=True, error_model="numpy")
 def rescale_tangents(vdiffs, n_vec, order, work, scratch):
     """Re-sample the tangents' differences with the matrix :func:`rescale_differences` just
     left in ``work`` (the same linear map as the state's)."""
-    n = vdiffs.shape[2]
     for v in range(n_vec):
-        for q in range(1, order + 1):
-            row = scratch[q]
-            for i in range(n):
-                row[i] = 0.0
-            for m in range(1, order + 1):
-                coef = work[q, m]
-                for i in range(n):
-                    row[i] += coef * vdiffs[m, v, i]
-        for q in range(1, order + 1):
-            vdiffs[q, v, :] = scratch[q]
+        _resample(vdiffs[:, v, :], order, work, scratch)
 
 
 @njit(cache=True, error_model="numpy")

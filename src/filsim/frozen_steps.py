@@ -22,19 +22,18 @@ the adaptive map stalls at the tolerance.
 
 from __future__ import annotations
 
-import operator
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .integrate import bdf, resolve_method
-from .integrate._common import C_STEPS, N_COUNTERS, STATUS_MESSAGES, STATUS_OK
+from .integrate._common import C_STEPS, N_COUNTERS, STATUS_OK
 from .integrate.ndf_replay import replay
 from .model.jacobian import W_LOCAL
 from .scene import Scene
-from .simulate import SimulationError, _check_initial_state
-from .strobe import phase_times
+from .simulate import _check_initial_state
+from .strobe import phase_arguments, phase_step_failure, phase_times
 
 __all__ = ["ScheduleBook", "record_phase_map", "replay_phase_map"]
 
@@ -43,31 +42,15 @@ FIRST_CAPACITY = 4096
 
 
 def _check(scene: Scene, positions, n_steps, steps_per_period, start):
-    n = operator.index(n_steps)
-    m = operator.index(steps_per_period)
-    k0 = operator.index(start)
-    if n < 0 or m < 1:
-        raise ValueError(f"need n_steps >= 0 and steps_per_period >= 1, got {n}, {m}")
+    positions, n, m, k0 = phase_arguments(scene, positions, n_steps, steps_per_period, start)
     if resolve_method(scene.integrator.method, scene.fluid.drag) != "ndf":
         raise ValueError(
             f"frozen steps need the NDF (`ndf`, or `auto` with local drag), the scene has "
             f"{scene.integrator.method!r}"
         )
-    positions = np.asarray(positions, dtype=np.float64)
-    fil = scene.filament
-    if positions.shape != (fil.n_beads, fil.dim):
-        raise ValueError(
-            f"`positions` has shape {positions.shape}, expected ({fil.n_beads}, {fil.dim})"
-        )
     if not np.all(np.isfinite(positions)):
         raise ValueError("`positions` contains non-finite values")
     return positions, n, m, k0
-
-
-def _failed(status, t_reached, k, n):
-    return SimulationError(
-        f"{STATUS_MESSAGES[int(status)]} at t = {t_reached:.9g} (phase step {k} of {n})", None
-    )
 
 
 def record_phase_map(
@@ -114,7 +97,7 @@ def record_phase_map(
                 break
             capacity = 2 * taken
         if status != STATUS_OK:
-            raise _failed(status, t_reached, k, n)
+            raise phase_step_failure(status, t_reached, k, n)
         y, history, h = y_try, history_try, h_out
         schedules.append(schedule[:taken].copy())
     return y.reshape(positions.shape), schedules
@@ -166,7 +149,7 @@ def replay_phase_map(
                 history, schedule, schedule.shape[0], vecs, vdiffs,
             )  # fmt: skip
             if status != STATUS_OK:
-                raise _failed(status, t_reached, k, n)
+                raise phase_step_failure(status, t_reached, k, n)
     out = y.reshape(positions.shape)
     if tangents is None:
         return out

@@ -148,17 +148,7 @@ def phase_map(
     is roughly its ``m``-th root. Raises
     :class:`filsim.simulate.SimulationError` if the integrator fails.
     """
-    n = operator.index(n_steps)
-    m = operator.index(steps_per_period)
-    k0 = operator.index(start)
-    if n < 0 or m < 1:
-        raise ValueError(f"need n_steps >= 0 and steps_per_period >= 1, got {n}, {m}")
-    positions = np.asarray(positions, dtype=np.float64)
-    fil = scene.filament
-    if positions.shape != (fil.n_beads, fil.dim):
-        raise ValueError(
-            f"`positions` has shape {positions.shape}, expected ({fil.n_beads}, {fil.dim})"
-        )
+    positions, n, m, k0 = phase_arguments(scene, positions, n_steps, steps_per_period, start)
     if n == 0:
         return positions.copy()
     if not np.all(np.isfinite(positions)):
@@ -184,12 +174,33 @@ def phase_map(
             integ.max_steps, counters, *extra,
         )  # fmt: skip
         if status != STATUS_OK:
-            raise SimulationError(
-                f"{STATUS_MESSAGES[int(status)]} at t = {t_reached:.9g} "
-                f"(phase step {k} of {n}) with step size {h:.3g}",
-                None,
-            )
+            raise phase_step_failure(status, t_reached, k, n, f" with step size {h:.3g}")
     return y.reshape(positions.shape)
+
+
+def phase_arguments(scene: Scene, positions, n_steps, steps_per_period, start):
+    """``(positions, n, m, k0)`` of a phase map's arguments, checked: integer counts with
+    ``n >= 0`` and ``m >= 1``, positions ``(N, dim)`` as float64 (``ValueError`` if not)."""
+    n = operator.index(n_steps)
+    m = operator.index(steps_per_period)
+    k0 = operator.index(start)
+    if n < 0 or m < 1:
+        raise ValueError(f"need n_steps >= 0 and steps_per_period >= 1, got {n}, {m}")
+    positions = np.asarray(positions, dtype=np.float64)
+    fil = scene.filament
+    if positions.shape != (fil.n_beads, fil.dim):
+        raise ValueError(
+            f"`positions` has shape {positions.shape}, expected ({fil.n_beads}, {fil.dim})"
+        )
+    return positions, n, m, k0
+
+
+def phase_step_failure(status, t_reached, k, n, detail="") -> SimulationError:
+    """The error of phase step ``k`` of ``n`` whose integration ended with ``status``."""
+    return SimulationError(
+        f"{STATUS_MESSAGES[int(status)]} at t = {t_reached:.9g} (phase step {k} of {n}){detail}",
+        None,
+    )
 
 
 def phase_times(period: float, n_steps: int, steps_per_period: int, start: int) -> np.ndarray:

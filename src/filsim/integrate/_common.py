@@ -29,12 +29,14 @@ STATUS_MAX_STEPS = 1
 STATUS_STEP_COLLAPSE = 2
 STATUS_NOT_FINITE = 3
 STATUS_SINGULAR = 4
+STATUS_NEWTON_FAILED = 5  # a step of fixed size whose Newton iteration did not converge
 STATUS_MESSAGES = {
     STATUS_OK: "reached the end of the interval",
     STATUS_MAX_STEPS: "exceeded the maximum number of steps",
     STATUS_STEP_COLLAPSE: "step size collapsed below the round-off limit",
     STATUS_NOT_FINITE: "state became non-finite (NaN or inf)",
     STATUS_SINGULAR: "iteration matrix is singular",
+    STATUS_NEWTON_FAILED: "Newton iteration of a step of fixed size did not converge",
 }
 
 # Step-size controller limits: keep the step change bounded so that one

@@ -18,10 +18,10 @@ from ..model.rhs import I_DIM, rhs
 from ._common import (
     C_RHS,
     C_STEPS,
+    STATUS_NEWTON_FAILED,
     STATUS_NOT_FINITE,
     STATUS_OK,
     STATUS_SINGULAR,
-    STATUS_STEP_COLLAPSE,
     all_finite,
 )
 from .bdf import _tangent_step, _weighted_norm, newton_scratch, step_scratch, tangent_scratch
@@ -47,7 +47,6 @@ from .newton_matrix import FACTOR_FAILED, assemble_and_factor, solve
 REPLAY_TOL = 1000.0 * np.finfo(np.float64).eps
 REPLAY_MAXITER = 12
 REPLAY_RATE = 0.1  # the matrix is refreshed when a correction shrinks less than this
-STATUS_REPLAY_NEWTON = STATUS_STEP_COLLAPSE  # a replayed step's Newton did not converge
 
 
 @njit(cache=True, error_model="numpy")
@@ -69,7 +68,7 @@ def replay(
     accepted state's tension), keeps it while each correction is less than
     :data:`REPLAY_RATE` of the last and otherwise refreshes it at the iterate;
     it stops when the weighted correction times ``rtol`` is below :data:`REPLAY_TOL`.
-    Returns ``(status, t)``; :data:`STATUS_REPLAY_NEWTON` when a step's Newton does
+    Returns ``(status, t)``; :data:`STATUS_NEWTON_FAILED` when a step's Newton does
     not get there in :data:`REPLAY_MAXITER` iterations.
     """
     n = y.shape[0]
@@ -145,7 +144,7 @@ def replay(
             refresh = norm > REPLAY_RATE * norm_old
             norm_old = norm
         if not converged:
-            return STATUS_REPLAY_NEWTON, t
+            return STATUS_NEWTON_FAILED, t
         for i in range(n):
             y_new[i] = y_pred[i] + corr[i]
         counters[C_STEPS] += 1
@@ -168,4 +167,4 @@ def replay(
     return STATUS_OK, t
 
 
-__all__ = ["REPLAY_TOL", "STATUS_REPLAY_NEWTON", "replay"]
+__all__ = ["REPLAY_TOL", "replay"]

@@ -309,7 +309,7 @@ class ShapeMap:
         z = self._check(z)
         try:
             if self.frozen_steps:
-                out = self._replayed(z, int(n), int(start))
+                out = self._replayed(z, self.to_positions(z), int(n), int(start))
             else:
                 out = phase_map(
                     self.scene, self.to_positions(z), int(n), self.steps_per_period, start
@@ -318,27 +318,25 @@ class ShapeMap:
             raise MapError(str(err)) from err
         return self.from_positions(out)
 
-    def _schedules(self, z, n, start):
-        """The schedules the segment ``(start mod m, n)`` replays at ``z``: its nearest
-        anchor's, or those recorded at ``z``, which becomes an anchor."""
+    def _schedules(self, z, positions, n, start):
+        """The schedules the segment ``(start mod m, n)`` replays at ``z`` (``positions``): its
+        nearest anchor's, or those recorded at ``z``, which becomes an anchor."""
         key = (start % self.steps_per_period, n)
         schedules = self.book.find(key, z)
         if schedules is None:
-            _, schedules = record_phase_map(
-                self.scene, self.to_positions(z), n, self.steps_per_period, start
-            )
+            _, schedules = record_phase_map(self.scene, positions, n, self.steps_per_period, start)
             self.book.add(key, z, schedules)
             self.book.n_recorded += 1
         else:
             self.book.n_replayed += 1
         return schedules
 
-    def _replayed(self, z, n, start, tangents=None):
-        """The frozen-step map of ``n`` phase steps from ``start`` at ``z`` (positions; with
-        ``tangents``, also its derivative along them). At an anchor the replay, not the
-        recorded call, is the value, so that the map has no jump there."""
+    def _replayed(self, z, positions, n, start, tangents=None):
+        """The frozen-step map of ``n`` phase steps from ``start`` at ``z`` (``positions``;
+        with ``tangents``, also its derivative along them). At an anchor the replay, not
+        the recorded call, is the value, so that the map has no jump there."""
         return replay_phase_map(
-            self.scene, self.to_positions(z), self._schedules(z, n, start),
+            self.scene, positions, self._schedules(z, positions, n, start),
             self.steps_per_period, start, tangents,
         )  # fmt: skip
 
@@ -354,7 +352,9 @@ class ShapeMap:
         positions = self.to_positions(z)
         try:
             if self.frozen_steps:
-                out, dout = self._replayed(z, int(n), int(start), self._positions_tangent(z, block))
+                out, dout = self._replayed(
+                    z, positions, int(n), int(start), self._positions_tangent(z, block)
+                )
             else:
                 out, dout = tangent_period_map(
                     self.scene,

@@ -94,6 +94,15 @@ bifurcation:              # fig. 4: Theta after the transient over a log-spaced 
   keep: 100               # period ends plotted per mubar
   return_maps: 4          # complex points of the Theta return-map figure
 
+# Short runs go several to a job (rules phase_runs_*, theta_runs_*): every job is a
+# process that pays about 1.6 s of start-up (imports, numba's first call) before its first
+# step. Runs share a job when they share a variant and sigma and their mubar lies in one
+# bin, bins fixed in log10 mubar so that a value added to the config reruns only its bin.
+batching:
+  runs_per_job: 8               # at most
+  phase_grid_bin_decades: 1.0   # fig. 2A's grid: about 7 values per decade
+  bifurcation_bin_decades: 0.05 # fig. 4: 133 values per decade (the zoom about 1500)
+
 figures:
   max_shapes: 6           # period ends drawn per shapes figure
 

@@ -1,10 +1,12 @@
-"""Per-point settings of the cycle search (filsim.workflow.cycles_params)."""
+"""Per-point settings of the cycle search (filsim.workflow.cycles_params) and the
+grouping of short runs into jobs (filsim.workflow.run_batches)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from filsim.workflow import cycles_params
+from filsim.workflow import cycles_params, run_batches
 
 CYCLES = {
     "search": {"p_max": 3, "max_per_period": 1, "tol": 1e-9},
@@ -34,3 +36,45 @@ def test_a_point_named_twice_is_refused():
     twice = {**CYCLES, "points": CYCLES["points"] * 2}
     with pytest.raises(ValueError, match="twice"):
         cycles_params(twice, "1", "1.67e+06")
+
+
+def _runs(values, group="base"):
+    return [(group, v, (group, v)) for v in values]
+
+
+def test_runs_share_a_job_by_group_and_bin_and_at_most_runs_per_job():
+    values = [1.0e4, 2.0e4, 5.0e4, 9.9e4, 1.0e5, 3.0e5]
+    jobs = run_batches(_runs(values) + _runs(values, "fine"), bin_decades=1.0, runs_per_job=8)
+    # [1e4, 1e5) and [1e5, 1e6) per group, each in mubar order
+    assert jobs == [
+        [("base", v) for v in values[:4]],
+        [("base", v) for v in values[4:]],
+        [("fine", v) for v in values[:4]],
+        [("fine", v) for v in values[4:]],
+    ]
+    # a full bin is cut into as few jobs of nearly equal size as the cap allows
+    dense = list(np.geomspace(1.0e5, 9.0e5, 19))
+    sizes = [len(job) for job in run_batches(_runs(dense), bin_decades=1.0, runs_per_job=8)]
+    assert sizes == [6, 7, 6]
+    # every run in exactly one job
+    flat = [
+        item for job in run_batches(_runs(dense), bin_decades=0.1, runs_per_job=3) for item in job
+    ]
+    assert sorted(flat) == sorted(("base", v) for v in dense)
+
+
+def test_a_value_added_changes_the_jobs_of_its_own_bin_only():
+    values = list(np.geomspace(1.0e4, 1.0e7, 40))
+    before = run_batches(_runs(values), bin_decades=0.5, runs_per_job=4)
+    after = run_batches(_runs([*values, 3.3e5]), bin_decades=0.5, runs_per_job=4)
+    changed = [job for job in after if job not in before]
+    assert changed and all(1.0e5 * 10**0.5 <= v < 1.0e6 for job in changed for _, v in job)
+    gone = [job for job in before if job not in after]
+    assert all(1.0e5 * 10**0.5 <= v < 1.0e6 for job in gone for _, v in job)
+
+
+def test_bad_batching_settings_are_refused():
+    with pytest.raises(ValueError, match="bin_decades"):
+        run_batches(_runs([1.0e5]), bin_decades=0.0, runs_per_job=8)
+    with pytest.raises(ValueError, match="runs_per_job"):
+        run_batches(_runs([1.0e5]), bin_decades=1.0, runs_per_job=0)

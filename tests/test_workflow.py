@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import re
 import shutil
 import stat
 import subprocess
@@ -167,7 +168,7 @@ def test_slurm_profile_resolves(tmp_path):
         project,
     )
     jobs = _job_counts(proc)
-    assert jobs["simulate"] == 2 and jobs["phase_run"] == 10 and jobs["all"] == 1
+    assert jobs["simulate"] == 2 and jobs["phase_runs"] == 10 and jobs["all"] == 1
 
 
 def test_lint_is_clean():
@@ -322,7 +323,10 @@ def test_smoke_workflow_end_to_end(tmp_path):
         assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~UMASK, path
     # every job's log says something, and no progress bar was drawn into one
     logs = sorted((project / "results" / "logs").rglob("*.log"))
-    assert len(logs) == _job_total(project) - 1  # every job but `all` has a log
+    # every job but `all` has a log, and every run of a batch its own too
+    batched = [*(project / "results" / "phase_grid" / "runs").rglob("*.nc")]
+    batched += [*(project / "results" / "theta" / "runs").rglob("*.nc")]
+    assert len(logs) == _job_total(project) - 1 + len(batched)
     for log in logs:
         text = log.read_text()
         assert text.strip(), f"{log} is empty"
@@ -368,7 +372,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
     jobs = _job_counts(_run(["-n", "--configfile", "config/changed.yaml"], project))
     assert jobs == {
         "simulate": 1,
-        "phase_run": 5,
+        "phase_runs": 5,
         "phase_label": 1,
         "phase_robustness": 1,
         "shapes_figure": 1,
@@ -487,7 +491,8 @@ def _job_total(project: Path) -> int:
 
 
 def _job_counts(proc) -> dict[str, int]:
-    """Parse the 'Job stats' table of a dry run."""
+    """Parse the 'Job stats' table of a dry run; the generated rules of run batches
+    (phase_runs_0, phase_runs_1, ...) count under one name (phase_runs)."""
     lines = (proc.stdout + proc.stderr).splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("Job stats"))
     counts = {}
@@ -495,5 +500,6 @@ def _job_counts(proc) -> dict[str, int]:
         parts = line.split()
         if len(parts) != 2 or parts[0] == "total":
             break
-        counts[parts[0]] = int(parts[1])
+        name = re.sub(r"^(phase_runs|theta_runs)_[0-9]+$", r"\1", parts[0])
+        counts[name] = counts.get(name, 0) + int(parts[1])
     return counts

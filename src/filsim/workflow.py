@@ -78,6 +78,40 @@ def cycles_params(cycles: dict[str, Any], sigma: str | float, mubar: str | float
     return canonical(params)
 
 
+def run_batches(runs, *, bin_decades: float, runs_per_job: int) -> list[list[Any]]:
+    """Short runs grouped into jobs so that a changed config reruns few of them.
+
+    ``runs`` holds ``(group, mubar, item)`` triples. Runs share a job when they
+    share a group and a mubar bin, ``floor(log10(mubar) / bin_decades)``; a bin
+    holding more than ``runs_per_job`` runs is cut into as few consecutive jobs
+    (in mubar) of nearly equal size as that allows. The bins are fixed in
+    log10 mubar, not counted from the other values, so a value added to or
+    removed from the config changes the jobs of its own bin only. Returns the
+    jobs' items, each job in mubar order, the bins in the order of their first
+    run in ``runs``.
+    """
+    import math
+
+    if bin_decades <= 0 or runs_per_job < 1:
+        raise ValueError(
+            f"run_batches: bin_decades must be > 0 and runs_per_job >= 1, got "
+            f"{bin_decades} and {runs_per_job}"
+        )
+    bins: dict[tuple, list[tuple[float, Any]]] = {}
+    for group, mubar, item in runs:
+        key = (group, math.floor(math.log10(float(mubar)) / bin_decades))
+        bins.setdefault(key, []).append((float(mubar), item))
+    jobs = []
+    for members in bins.values():
+        members.sort(key=lambda member: member[0])
+        n_jobs = -(-len(members) // runs_per_job)
+        bounds = [round(k * len(members) / n_jobs) for k in range(n_jobs + 1)]
+        jobs.extend(
+            [item for _, item in members[lo:hi]] for lo, hi in zip(bounds, bounds[1:], strict=False)
+        )
+    return jobs
+
+
 @contextlib.contextmanager
 def logged(path: str | Path, outputs=()) -> Iterator[None]:
     """Send stdout, stderr and the logging module to ``path`` for the block.

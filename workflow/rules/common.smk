@@ -3,6 +3,7 @@
 import os
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 from filsim.dynamics.phase_grid import (
     BASE,
@@ -17,6 +18,7 @@ from filsim.workflow import (
     cycles_params,
     grid_label,
     point_scene,
+    run_batches,
     validate_config,
 )
 from filsim.report.pages import REPORT_SECTIONS
@@ -398,3 +400,82 @@ def theta_run_params(wildcards):
         PHASE_GRID["periods"],
     )
     return canonical(scene.to_dict())
+
+
+# Short runs several to a job (config `batching`): every job is a process that pays
+# about 1.6 s of start-up (imports, numba's first call) before its first step, as much
+# as a fig.-4 run's first 130 periods. The rules phase_run and theta_run stay for one
+# run asked for by its file name; where a batch makes the file too, Snakemake prefers
+# the batch (a rule without wildcards).
+BATCHING = config["batching"]
+
+
+def _scenes_of(runs, scene_of):
+    return lambda wildcards: [
+        scene_of(SimpleNamespace(**run["wildcards"])) for run in runs
+    ]
+
+
+def batch_jobs(runs, scene_of, *, bin_decades, kind):
+    """The jobs of rule ``kind``'s runs, ``runs`` dicts of ``group`` (the file path's
+    directory below the rule's), ``wildcards`` and ``mubar`` (the config's value):
+    each job's run files, run logs, its own log and benchmark, and its scenes."""
+    jobs = []
+    batches = run_batches(
+        [(run["group"], run["mubar"], run) for run in runs],
+        bin_decades=bin_decades,
+        runs_per_job=BATCHING["runs_per_job"],
+    )
+    for members in batches:
+        group = members[0]["group"]
+        first, last = (
+            members[0]["wildcards"]["mubar"],
+            members[-1]["wildcards"]["mubar"],
+        )
+        stem = f"{group}/batch_mubar{first}_to_{last}"
+        jobs.append(
+            {
+                "outputs": [f"results/{run['path']}.nc" for run in members],
+                "run_logs": [
+                    f"results/logs/{kind}/{run['path_below']}.log" for run in members
+                ],
+                "log": f"results/logs/{kind}/{stem}.log",
+                "benchmark": f"results/benchmarks/{kind}/{stem}.tsv",
+                "scenes": _scenes_of(members, scene_of),
+            }
+        )
+    return jobs
+
+
+PHASE_RUN_JOBS = batch_jobs(
+    [
+        {
+            "group": f"{variant}/sigma{sigma}",
+            "wildcards": {"variant": variant, "sigma": sigma, "mubar": mubar},
+            "mubar": MUBAR_OF[mubar],
+            "path": f"phase_grid/runs/{variant}/sigma{sigma}/mubar{mubar}",
+            "path_below": f"{variant}/sigma{sigma}/mubar{mubar}",
+        }
+        for variant in PHASE_RUNS
+        for sigma in PHASE_SIGMAS
+        for mubar in PHASE_MUBARS
+    ],
+    phase_run_params,
+    bin_decades=BATCHING["phase_grid_bin_decades"],
+    kind="phase_run",
+)
+THETA_RUN_JOBS = batch_jobs(
+    [
+        {
+            "group": f"sigma{BIFURCATION_SIGMA}",
+            "wildcards": {"sigma": BIFURCATION_SIGMA, "mubar": mubar},
+            "mubar": MUBAR_OF[mubar],
+            "path": f"theta/runs/sigma{BIFURCATION_SIGMA}/mubar{mubar}",
+            "path_below": f"sigma{BIFURCATION_SIGMA}/mubar{mubar}",
+        }
+        for mubar in dict.fromkeys(BIFURCATION_MUBARS + ZOOM_MUBARS)
+    ],
+    theta_run_params,
+    bin_decades=BATCHING["bifurcation_bin_decades"],
+    kind="theta_run",
+)

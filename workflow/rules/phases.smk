@@ -22,6 +22,31 @@ rule phase_run:
         "../scripts/simulate.py"
 
 
+# the grid's runs, several to a job (common.smk, batching)
+for _index, _job in enumerate(PHASE_RUN_JOBS):
+
+    rule:
+        name:
+            f"phase_runs_{_index}"
+        output:
+            _job["outputs"],
+        log:
+            batch=_job["log"],
+            runs=_job["run_logs"],
+        benchmark:
+            _job["benchmark"]
+        conda:
+            "../envs/filsim.yaml"
+        threads: 1
+        resources:
+            mem_mb=1000,
+            runtime=120,
+        params:
+            scenes=_job["scenes"],
+        script:
+            "../scripts/simulate_batch.py"
+
+
 rule phase_label:
     input:
         phase_label_input,

@@ -42,6 +42,31 @@ rule theta_run:
         "../scripts/simulate.py"
 
 
+# fig. 4's runs, several to a job (common.smk, batching)
+for _index, _job in enumerate(THETA_RUN_JOBS):
+
+    rule:
+        name:
+            f"theta_runs_{_index}"
+        output:
+            _job["outputs"],
+        log:
+            batch=_job["log"],
+            runs=_job["run_logs"],
+        benchmark:
+            _job["benchmark"]
+        conda:
+            "../envs/filsim.yaml"
+        threads: 1
+        resources:
+            mem_mb=1000,
+            runtime=120,
+        params:
+            scenes=_job["scenes"],
+        script:
+            "../scripts/simulate_batch.py"
+
+
 rule bifurcation:
     input:
         expand(

@@ -262,6 +262,17 @@ properties:
                 sigma: {type: number, exclusiveMinimum: 0}
                 mubar: {type: number, exclusiveMinimum: 0}
               required: [sigma, mubar]
+  batching:
+    description: >
+      short runs several to a job: runs share a job when they share a variant
+      and sigma and their mubar lies in one bin of a fixed width in log10 mubar
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      runs_per_job: {type: integer, minimum: 1, default: 8}
+      phase_grid_bin_decades: {type: number, exclusiveMinimum: 0, default: 1.0}
+      bifurcation_bin_decades: {type: number, exclusiveMinimum: 0, default: 0.05}
   bifurcation:
     description: >
       the log-spaced mubar range of fig. 4 and its zoom, run with phase_grid's

@@ -186,6 +186,11 @@ tracers:
   gof_samples: 50         # bootstrap samples of the tail fits' goodness of fit (0: none)
   state_block_periods: 32 # periods per block of the filament's state (curvature, Lyapunov)
   snapshot_periods: [8, 128]  # fig. 5: the tracers at t = 0 and these multiples of T
+  points:                 # the same study at more points, each with its own files (results/
+                          # tracers/sigma{sigma}_mubar{mubar}/, figures and summary named after
+                          # it); initial is null unless given. This one is complex in every run of
+                          # the phase grid (docs/mixing.md, "A robustly complex point")
+    - {sigma: 0.75, mubar: 1.67e+6}
   bench:                  # rule tracers_bench: steps and cost per controller and thread count
     periods: 2            # periods per case, all from one state (after warm_periods)
     warm_periods: 2

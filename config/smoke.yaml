@@ -101,6 +101,8 @@ tracers:
   gof_samples: 5
   state_block_periods: 1
   snapshot_periods: [1, 2]
+  points:                 # the same study at a second point (its own files)
+    - {sigma: 0.75, mubar: 1.67e+6}
   bench:
     periods: 1
     warm_periods: 0

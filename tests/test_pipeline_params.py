@@ -1,12 +1,14 @@
 """Per-point settings of the cycle search (filsim.workflow.cycles_params) and the
-grouping of short runs into jobs (filsim.workflow.run_batches)."""
+grouping of short runs into jobs (filsim.workflow.run_batches) and the mixing studies
+of the tracers section (filsim.workflow.mixing_points)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from filsim.workflow import cycles_params, run_batches
+from filsim.mixing.study import run_spec
+from filsim.workflow import cycles_params, mixing_points, run_batches
 
 CYCLES = {
     "search": {"p_max": 3, "max_per_period": 1, "tol": 1e-9},
@@ -78,3 +80,36 @@ def test_bad_batching_settings_are_refused():
         run_batches(_runs([1.0e5]), bin_decades=0.0, runs_per_job=8)
     with pytest.raises(ValueError, match="runs_per_job"):
         run_batches(_runs([1.0e5]), bin_decades=1.0, runs_per_job=0)
+
+
+def test_every_mixing_point_is_the_section_at_its_own_point(tmp_path):
+    start = tmp_path / "start.nc"
+    start.write_bytes(b"")
+    tracers = {
+        "mubar": 6.7e7,
+        "sigma": 0.75,
+        "initial": str(start),
+        "periods": 64,
+        "bench": {"periods": 1},
+        "points": [
+            {"sigma": 0.75, "mubar": 1.67e6},
+            {"sigma": 1.0, "mubar": 3.35e5, "initial": "a.nc"},
+        ],
+    }
+    own, first, second = mixing_points(tracers)
+    assert (own["suffix"], own["dir"]) == ("", "")
+    assert (first["suffix"], first["dir"]) == (
+        "_sigma0.75_mubar1.67e+06",
+        "sigma0.75_mubar1.67e+06/",
+    )
+    # the point's mubar and sigma, the section's other settings, and no start file of
+    # another point's unless given
+    assert own["spec"]["initial"] == str(start)
+    assert run_spec(first["spec"]) == {**run_spec(own["spec"]), "mubar": 1.67e6, "initial": None}
+    assert second["spec"]["initial"] == "a.nc" and second["spec"]["periods"] == 64
+    assert "points" not in own["spec"]
+    # a section without points is one study
+    assert len(mixing_points({"mubar": 6.7e7, "sigma": 0.75})) == 1
+    twice = {**tracers, "points": [tracers["points"][0]] * 2}
+    with pytest.raises(ValueError, match="twice"):
+        mixing_points(twice)

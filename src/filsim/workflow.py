@@ -78,6 +78,28 @@ def cycles_params(cycles: dict[str, Any], sigma: str | float, mubar: str | float
     return canonical(params)
 
 
+def mixing_points(tracers: dict[str, Any]) -> list[dict[str, Any]]:
+    """The mixing studies that the config's ``tracers`` section asks for.
+
+    Its own point first, then each entry of ``tracers.points``. Each is a dict
+    with ``spec`` (the section with the point's ``mubar``, ``sigma`` and
+    ``initial`` laid over it, ``points`` left out), ``suffix`` (``""`` for the
+    section's own point, else ``"_sigma{sigma}_mubar{mubar}"`` in file-name
+    labels: the figures' and the summary's names) and ``dir`` (``""`` or
+    ``"sigma{sigma}_mubar{mubar}/"``: the run files' folder below
+    ``results/tracers/``). A point named twice is refused.
+    """
+    own = {key: value for key, value in tracers.items() if key != "points"}
+    studies = [{"spec": own, "suffix": "", "dir": ""}]
+    for point in tracers.get("points") or []:
+        spec = {**own, "initial": None, **point}
+        label = f"sigma{grid_label(spec['sigma'])}_mubar{grid_label(spec['mubar'])}"
+        if any(study["dir"] == f"{label}/" for study in studies):
+            raise ValueError(f"tracers.points: {label} is named twice")
+        studies.append({"spec": spec, "suffix": f"_{label}", "dir": f"{label}/"})
+    return studies
+
+
 def run_batches(runs, *, bin_decades: float, runs_per_job: int) -> list[list[Any]]:
     """Short runs grouped into jobs so that a changed config reruns few of them.
 

@@ -17,6 +17,7 @@ from filsim.workflow import (
     check_config_scenes,
     cycles_params,
     grid_label,
+    mixing_points,
     point_scene,
     run_batches,
     validate_config,
@@ -55,6 +56,15 @@ for _point in config["cycles"]["points"]:
             "its search settings are unused",
             file=sys.stderr,
         )
+# the mixing studies: the tracers section's own point, then tracers.points
+MIXING_POINTS = mixing_points(config["tracers"])
+# tracers_figure's outputs (key: the script's name for it) -> figure name
+MIXING_FIGURES = {
+    "tracers": "fig5ab_tracers",
+    "msd": "fig5c_msd",
+    "cpdf": "fig5_cpdf",
+    "state": "fig5_window_state",
+}
 BIFURCATION_SIGMA = grid_label(config["bifurcation"]["sigma"])
 BIFURCATION_VALUES = log_values(**config["bifurcation"]["mubar"])
 BIFURCATION_MUBARS = [grid_label(m) for m in BIFURCATION_VALUES]
@@ -165,17 +175,20 @@ def get_final_output():
         name=["table1_parameters", "table2_cycles", "drag_comparison"],
         ext=["csv", "tex"],
     )
-    tracers = expand(
-        "results/figures/{name}.{ext}",
-        name=[
-            "fig5ab_tracers",
-            "fig5c_msd",
-            "fig5_cpdf",
-            "fig5_window_state",
-            "tracers_bench",
-        ],
-        ext=["png", "pdf"],
-    ) + ["results/tables/mixing_summary.csv", "results/tables/mixing_summary.md"]
+    tracers = expand("results/figures/tracers_bench.{ext}", ext=["png", "pdf"]) + [
+        path
+        for study in MIXING_POINTS
+        for path in [
+            *expand(
+                "results/figures/{name}{suffix}.{ext}",
+                name=MIXING_FIGURES.values(),
+                suffix=study["suffix"],
+                ext=["png", "pdf"],
+            ),
+            f"results/tables/mixing_summary{study['suffix']}.csv",
+            f"results/tables/mixing_summary{study['suffix']}.md",
+        ]
+    ]
     comparison = ["results/tables/table2_vs_paper.csv"]
     phase_tables = expand(
         "results/tables/{name}.{ext}",
@@ -331,6 +344,19 @@ publish_table(
     "mixing_summary.rst",
     md="results/tables/mixing_summary.md",
 )
+for _study in MIXING_POINTS[1:]:
+    publish_table(
+        f"mixing_summary{_study['suffix']}",
+        f"results/tables/mixing_summary{_study['suffix']}.csv",
+        "Mixing at sigma {sigma:g}, mubar {mubar:g} (tracers.points): the MSD slope, "
+        "the tails and the window's state beside the paper's claims".format(
+            **_study["spec"]
+        ),
+        "mixing",
+        "Mixing summary, sigma {sigma:g}, mubar {mubar:g}".format(**_study["spec"]),
+        "mixing_summary.rst",
+        md=f"results/tables/mixing_summary{_study['suffix']}.md",
+    )
 
 if "profile" in config["bench"]:
     publish_table(

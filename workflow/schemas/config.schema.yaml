@@ -578,6 +578,20 @@ properties:
         type: array
         items: {type: integer, minimum: 0}
         default: [8, 128]
+      points:
+        description: >
+          the same study at more points, each with its own files
+          (filsim.workflow.mixing_points); initial defaults to null here
+        type: array
+        default: []
+        items:
+          type: object
+          additionalProperties: false
+          properties:
+            sigma: {type: number, exclusiveMinimum: 0}
+            mubar: {type: number, exclusiveMinimum: 0}
+            initial: {type: [string, "null"]}
+          required: [sigma, mubar]
       bench:
         description: rule tracers_bench (filsim.mixing.bench; keys left out take its defaults)
         type: object

@@ -126,10 +126,11 @@ def mixing_spec(spec: Mapping[str, Any] | None) -> dict[str, Any]:
     """``spec`` completed with :data:`SPEC_DEFAULTS`; unknown keys are refused by name.
 
     A ``bench`` key (the settings of :mod:`filsim.mixing.bench`, kept in the
-    same config section) is left out.
+    same config section) and a ``points`` key (more studies) are left out.
     """
     spec = dict(spec or {})
     spec.pop("bench", None)
+    spec.pop("points", None)  # more studies (filsim.workflow.mixing_points), not this one's
     unknown = sorted(set(spec) - set(SPEC_DEFAULTS))
     if unknown:
         raise ValueError(f"tracers.{unknown[0]}: unknown key; allowed: {sorted(SPEC_DEFAULTS)}")

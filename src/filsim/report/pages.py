@@ -300,6 +300,22 @@ def report_pages(
             {"result": label},
             caption,
         )
+    # the same study at more points (tracers.points): its figures with the point's name
+    from ..workflow import mixing_points
+
+    for study in mixing_points(config["tracers"])[1:]:
+        point = "sigma {sigma:g}, mubar {mubar:g}".format(**study["spec"])
+        for name in ("fig5ab_tracers", "fig5c_msd", "fig5_cpdf", "fig5_window_state"):
+            section, label, title, caption = FIGURE_PAGES[name]
+            add(
+                f"results/report/{name}{study['suffix']}.html",
+                f"results/figures/{name}{study['suffix']}.png",
+                "figure",
+                f"{title}, at {point}",
+                section,
+                {"result": f"{label}, at {point}"},
+                caption,
+            )
     for name, table in tables.items():
         if not table.get("report_page", True):
             continue  # its own rule marks it for the report

@@ -61,9 +61,15 @@ def test_pages_follow_the_config_and_have_their_captions():
     shapes = [p for p in listed if p["subcategory"] == "sigma = 1"]
     labels = [p["labels"]["mubar"] for p in shapes]
     assert sorted(labels) == labels and labels[0].endswith("3.35e+04")
+    # the mixing study at each of tracers.points, its figures named after the point
+    point = [p for p in listed if p["path"].endswith("fig5c_msd_sigma0.75_mubar1.67e+06.html")]
+    assert [p["source"] for p in point] == ["results/figures/fig5c_msd_sigma0.75_mubar1.67e+06.png"]
+    assert point[0]["labels"]["result"].endswith("at sigma 0.75, mubar 1.67e+06")
     config["cycles"]["continuation"] = None
+    config["tracers"]["points"] = []
     listed = pages.report_pages(config, {}, ["1"], ["33500"])
     assert "results/report/continuation.html" not in [p["path"] for p in listed]
+    assert not [p for p in listed if "_sigma" in p["path"]]
 
 
 def test_figure_page_embeds_the_image_below_its_caption(tmp_path):

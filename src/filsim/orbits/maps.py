@@ -83,6 +83,11 @@ class OrbitMap(Protocol):
 
     def normalize(self, x: np.ndarray) -> np.ndarray: ...
 
+    # Optional: ``anchored`` (True when the map's value depends on the states it
+    # evaluated before, as the frozen-step NDF's does: a solution then counts only once
+    # the map anchored at its own points holds it) and ``segment_maps(m)`` (one map
+    # per shooting segment); a map without them is neither.
+
 
 @dataclass(frozen=True)
 class IteratedMap:
@@ -198,6 +203,11 @@ class ShapeMap:
             raise ValueError(
                 f"`frozen_steps` needs the NDF, the scene has {self.scene.integrator.method!r}"
             )
+
+    @property
+    def anchored(self) -> bool:
+        """Whether the map's value depends on its anchors (:class:`OrbitMap`)."""
+        return self.frozen_steps
 
     def with_rtol(self, rtol: float) -> ShapeMap:
         """The same map integrated with ``rtol = atol = rtol``."""

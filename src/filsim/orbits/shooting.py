@@ -477,7 +477,7 @@ def periodic_orbit(
         # period-1 orbit came out as "period 3" that way). So the solution counts only
         # once the schedules recorded at its own points (the NDF's own adaptive steps)
         # hold it within tol without another iteration; solved again from it until then
-        if getattr(fmap, "frozen_steps", False) and res.success:
+        if getattr(fmap, "anchored", False) and res.success:
             for _ in range(REANCHOR_ROUNDS):
                 used = sum(r.n_iter for r in stages)
                 res = solve(fmap, res.x, tol, max(max_iter - used, 4), trust_radius, jvp_map)

@@ -196,7 +196,8 @@ def test_schema_defaults_match_the_code():
 
     schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
     props = schema["properties"]["tracers"]["properties"]
-    assert set(props) == set(SPEC_DEFAULTS) | {"bench"}
+    # bench: rule tracers_bench's settings; points: more studies (mixing_points)
+    assert set(props) == set(SPEC_DEFAULTS) | {"bench", "points"}
     for key, value in SPEC_DEFAULTS.items():
         assert props[key]["default"] == value, key
     bench = props["bench"]["properties"]

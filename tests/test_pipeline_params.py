@@ -1,14 +1,14 @@
 """Per-point settings of the cycle search (filsim.workflow.cycles_params) and the
 grouping of short runs into jobs (filsim.workflow.run_batches) and the mixing studies
-of the tracers section (filsim.workflow.mixing_points)."""
+of the tracers section (filsim.mixing.study.mixing_points)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from filsim.mixing.study import run_spec
-from filsim.workflow import cycles_params, mixing_points, run_batches
+from filsim.mixing.study import mixing_points, run_spec
+from filsim.workflow import cycles_params, run_batches
 
 CYCLES = {
     "search": {"p_max": 3, "max_per_period": 1, "tol": 1e-9},

@@ -57,6 +57,12 @@ OBSERVABLES = (
 )
 
 
+def grid_label(value: float) -> str:
+    """Canonical text of a parameter value (mubar, sigma, a tolerance) in file names
+    (``3.35e5`` -> ``335000``): the workflow's, the ledger's and the mixing studies'."""
+    return f"{float(value):.6g}"
+
+
 class SceneError(ValueError):
     """A scene key has a bad value; the message names the key, value and what is allowed."""
 

@@ -14,12 +14,21 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from .scene import Scene, number_text_hint
+from .scene import Scene, grid_label, number_text_hint
 
-
-def grid_label(value: float) -> str:
-    """Canonical text of a grid value in file names (``3.35e5`` -> ``335000``)."""
-    return f"{float(value):.6g}"
+__all__ = [
+    "ConfigError",
+    "canonical",
+    "check_config_scenes",
+    "cycles_params",
+    "describe_schema_error",
+    "grid_label",
+    "log_grid",
+    "logged",
+    "point_scene",
+    "run_batches",
+    "validate_config",
+]
 
 
 def canonical(value: Any) -> Any:
@@ -76,28 +85,6 @@ def cycles_params(cycles: dict[str, Any], sigma: str | float, mubar: str | float
     if found is not None:
         params.update(found.get("search", {}))
     return canonical(params)
-
-
-def mixing_points(tracers: dict[str, Any]) -> list[dict[str, Any]]:
-    """The mixing studies that the config's ``tracers`` section asks for.
-
-    Its own point first, then each entry of ``tracers.points``. Each is a dict
-    with ``spec`` (the section with the point's ``mubar``, ``sigma`` and
-    ``initial`` laid over it, ``points`` left out), ``suffix`` (``""`` for the
-    section's own point, else ``"_sigma{sigma}_mubar{mubar}"`` in file-name
-    labels: the figures' and the summary's names) and ``dir`` (``""`` or
-    ``"sigma{sigma}_mubar{mubar}/"``: the run files' folder below
-    ``results/tracers/``). A point named twice is refused.
-    """
-    own = {key: value for key, value in tracers.items() if key != "points"}
-    studies = [{"spec": own, "suffix": "", "dir": ""}]
-    for point in tracers.get("points") or []:
-        spec = {**own, "initial": None, **point}
-        label = f"sigma{grid_label(spec['sigma'])}_mubar{grid_label(spec['mubar'])}"
-        if any(study["dir"] == f"{label}/" for study in studies):
-            raise ValueError(f"tracers.points: {label} is named twice")
-        studies.append({"spec": spec, "suffix": f"_{label}", "dir": f"{label}/"})
-    return studies
 
 
 def run_batches(runs, *, bin_decades: float, runs_per_job: int) -> list[list[Any]]:

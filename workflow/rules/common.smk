@@ -17,11 +17,11 @@ from filsim.workflow import (
     check_config_scenes,
     cycles_params,
     grid_label,
-    mixing_points,
     point_scene,
     run_batches,
     validate_config,
 )
+from filsim.mixing.study import mixing_points
 from filsim.report.pages import REPORT_SECTIONS
 
 # a config mistake stops here with one line naming its key (exit status 2), before

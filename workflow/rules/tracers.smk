@@ -7,7 +7,7 @@ from filsim.workflow import canonical
 
 # One study per point: the config's own (rules tracers, tracers_statistics, ...; files
 # without a suffix) and each of tracers.points (rules tracers_1, tracers_statistics_1,
-# ...; files named after the point, filsim.workflow.mixing_points).
+# ...; files named after the point, filsim.mixing.study.mixing_points).
 for _index, _study in enumerate(MIXING_POINTS):
     _rule = "" if _index == 0 else f"_{_index}"
     _run = f"results/tracers/{_study['dir']}mixing_run.nc"

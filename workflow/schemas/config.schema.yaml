@@ -581,9 +581,9 @@ properties:
       points:
         description: >
           the same study at more points, each with its own files
-          (filsim.workflow.mixing_points); initial defaults to null here
+          (filsim.mixing.study.mixing_points; left out: none); initial defaults to
+          null here
         type: array
-        default: []
         items:
           type: object
           additionalProperties: false

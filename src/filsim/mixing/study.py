@@ -70,7 +70,7 @@ import numpy as np
 import xarray as xr
 
 from ..integrate import STATUS_OK
-from ..scene import Scene
+from ..scene import Scene, grid_label
 from . import advection, state, velocity
 from .dataset import mixing_dataset
 
@@ -130,7 +130,7 @@ def mixing_spec(spec: Mapping[str, Any] | None) -> dict[str, Any]:
     """
     spec = dict(spec or {})
     spec.pop("bench", None)
-    spec.pop("points", None)  # more studies (filsim.workflow.mixing_points), not this one's
+    spec.pop("points", None)  # more studies (mixing_points), not this one's
     unknown = sorted(set(spec) - set(SPEC_DEFAULTS))
     if unknown:
         raise ValueError(f"tracers.{unknown[0]}: unknown key; allowed: {sorted(SPEC_DEFAULTS)}")
@@ -271,6 +271,28 @@ RUN_KEYS = ("mubar", "sigma", "initial", "spin_up_periods", "periods", "n_rings"
 ANALYSIS_KEYS = ("n_groups", "n_blocks", "confidence", "tail_k_min", "gof_samples",
                  "state_block_periods", "seed")  # fmt: skip
 FIGURE_KEYS = ("snapshot_periods",)
+
+
+def mixing_points(tracers: dict[str, Any]) -> list[dict[str, Any]]:
+    """The mixing studies that the config's ``tracers`` section asks for.
+
+    Its own point first, then each entry of ``tracers.points``. Each is a dict
+    with ``spec`` (the section with the point's ``mubar``, ``sigma`` and
+    ``initial`` laid over it, ``points`` left out), ``suffix`` (``""`` for the
+    section's own point, else ``"_sigma{sigma}_mubar{mubar}"`` in file-name
+    labels: the figures' and the summary's names) and ``dir`` (``""`` or
+    ``"sigma{sigma}_mubar{mubar}/"``: the run files' folder below
+    ``results/tracers/``). A point named twice is refused.
+    """
+    own = {key: value for key, value in tracers.items() if key != "points"}
+    studies = [{"spec": own, "suffix": "", "dir": ""}]
+    for point in tracers.get("points") or []:
+        spec = {**own, "initial": None, **point}
+        label = f"sigma{grid_label(spec['sigma'])}_mubar{grid_label(spec['mubar'])}"
+        if any(study["dir"] == f"{label}/" for study in studies):
+            raise ValueError(f"tracers.points: {label} is named twice")
+        studies.append({"spec": spec, "suffix": f"_{label}", "dir": f"{label}/"})
+    return studies
 
 
 def run_spec(spec: Mapping[str, Any] | None) -> dict[str, Any]:

@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..scene import grid_label
 from .tables import _atomic_text
 
 CONFIRMED = "confirmed"
@@ -90,12 +91,9 @@ def workflow_sources(rules, candidates: Iterable[str], results: str = "results")
 
 
 def file_label(value: float) -> str:
-    """A grid value as the workflow writes it in file names (``3.35e5`` -> ``335000``).
-
-    The workflow's own :func:`filsim.workflow.grid_label`, which this stage may not
-    import; a test keeps the two equal.
-    """
-    return f"{float(value):.6g}"
+    """A grid value as the workflow writes it in file names (``3.35e5`` -> ``335000``):
+    :func:`filsim.scene.grid_label`."""
+    return grid_label(value)
 
 
 class Untested(Exception):

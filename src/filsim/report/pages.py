@@ -301,7 +301,7 @@ def report_pages(
             caption,
         )
     # the same study at more points (tracers.points): its figures with the point's name
-    from ..workflow import mixing_points
+    from ..mixing.study import mixing_points
 
     for study in mixing_points(config["tracers"])[1:]:
         point = "sigma {sigma:g}, mubar {mubar:g}".format(**study["spec"])

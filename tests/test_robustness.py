@@ -11,12 +11,15 @@ import xarray as xr
 import yaml
 
 from filsim.dynamics.bifurcation import (
+    SHORT_HOLD,
     attractor_period,
     explained_fraction,
     in_window,
     label_sequence,
+    periods_summary,
     return_map_picks,
     runs_of,
+    short_holds,
     window_edges,
 )
 from filsim.dynamics.periods import detect_period
@@ -589,3 +592,25 @@ def test_phase_grid_files_follow_cf(tmp_path):
     _cf_clean(tmp_path / "tol.nc")
     bifurcation_to_file(paths[:1], 1, tmp_path / "theta.nc", phases=params, keep=2)
     _cf_clean(tmp_path / "theta.nc")
+
+
+def test_a_periodic_end_held_briefly_is_counted_apart():
+    """A run that ends periodic only in its last SHORT_HOLD periods is flagged (near the
+    period-3 window such an end is often a laminar stretch of intermittent chaos)."""
+    periods = 600
+    ds = xr.Dataset(
+        {
+            "attractor_period": ("mubar", np.array([3, 3, 0, 6, 1])),
+            "settle_index": (
+                "mubar",
+                np.array([210, periods - SHORT_HOLD + 1, -1, periods - SHORT_HOLD, 200]),
+            ),
+        },
+        coords={"mubar": [1.0, 2.0, 3.0, 4.0, 5.0]},
+        attrs={"run_periods": periods},
+    )
+    assert short_holds(ds).tolist() == [False, True, False, False, False]
+    rows = {row[0]: row for row in periods_summary(ds)}
+    assert rows["period 3"][1:3] == [2, 1]
+    assert rows["period 6"][1:3] == [1, 0]
+    assert rows["chaos"][1:3] == [1, ""]

@@ -323,9 +323,10 @@ def test_smoke_workflow_end_to_end(tmp_path):
         assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~UMASK, path
     # every job's log says something, and no progress bar was drawn into one
     logs = sorted((project / "results" / "logs").rglob("*.log"))
-    # every job but `all` has a log, and every run of a batch its own too
+    # every job but `all` has a log, and every run and point of a batch its own too
     batched = [*(project / "results" / "phase_grid" / "runs").rglob("*.nc")]
     batched += [*(project / "results" / "theta" / "runs").rglob("*.nc")]
+    batched += [*(project / "results" / "phase_grid" / "labels").rglob("*.nc")]
     assert len(logs) == _job_total(project) - 1 + len(batched)
     for log in logs:
         text = log.read_text()
@@ -373,7 +374,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
     assert jobs == {
         "simulate": 1,
         "phase_runs": 5,
-        "phase_label": 1,
+        "phase_labels": 1,
         "phase_robustness": 1,
         "shapes_figure": 1,
         "phase_diagram_figure": 1,
@@ -425,7 +426,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
     (project / "config" / "changed.yaml").write_text(yaml.safe_dump(smoke, sort_keys=True))
     jobs = _job_counts(_run(["-n", "--configfile", "config/changed.yaml"], project))
     assert jobs == {
-        "phase_label": 2,
+        "phase_labels": 2,
         "phase_robustness": 1,
         "phase_diagram_figure": 1,
         "bifurcation": 1,
@@ -492,7 +493,8 @@ def _job_total(project: Path) -> int:
 
 def _job_counts(proc) -> dict[str, int]:
     """Parse the 'Job stats' table of a dry run; the generated rules of run batches
-    (phase_runs_0, phase_runs_1, ...) count under one name (phase_runs)."""
+    (phase_runs_0, phase_runs_1, ...) count under one name (phase_runs; theta_runs and
+    phase_labels too)."""
     lines = (proc.stdout + proc.stderr).splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("Job stats"))
     counts = {}
@@ -500,6 +502,6 @@ def _job_counts(proc) -> dict[str, int]:
         parts = line.split()
         if len(parts) != 2 or parts[0] == "total":
             break
-        name = re.sub(r"^(phase_runs|theta_runs)_[0-9]+$", r"\1", parts[0])
+        name = re.sub(r"^(phase_runs|theta_runs|phase_labels)_[0-9]+$", r"\1", parts[0])
         counts[name] = counts.get(name, 0) + int(parts[1])
     return counts

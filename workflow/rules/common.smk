@@ -505,3 +505,45 @@ THETA_RUN_JOBS = batch_jobs(
     bin_decades=BATCHING["bifurcation_bin_decades"],
     kind="theta_run",
 )
+
+
+def _phase_label_jobs():
+    """The phase grid's labellings, several points to a job (bins as for the runs): each
+    job's run files (PHASE_RUNS per point, point by point), outputs and logs."""
+    jobs = []
+    points = [
+        (f"sigma{sigma}", MUBAR_OF[mubar], (sigma, mubar))
+        for sigma in PHASE_SIGMAS
+        for mubar in PHASE_MUBARS
+    ]
+    batches = run_batches(
+        points,
+        bin_decades=BATCHING["phase_grid_bin_decades"],
+        runs_per_job=BATCHING["runs_per_job"],
+    )
+    for members in batches:
+        sigma = members[0][0]
+        stem = f"sigma{sigma}/batch_mubar{members[0][1]}_to_{members[-1][1]}"
+        jobs.append(
+            {
+                "inputs": [
+                    f"results/phase_grid/runs/{run}/sigma{s}/mubar{m}.nc"
+                    for s, m in members
+                    for run in PHASE_RUNS
+                ],
+                "labels": [
+                    f"results/phase_grid/labels/sigma{s}/mubar{m}.nc"
+                    for s, m in members
+                ],
+                "bases": [f"results/phases/sigma{s}/mubar{m}.nc" for s, m in members],
+                "log": f"results/logs/phase_label/{stem}.log",
+                "point_logs": [
+                    f"results/logs/phase_label/sigma{s}/mubar{m}.log"
+                    for s, m in members
+                ],
+            }
+        )
+    return jobs
+
+
+PHASE_LABEL_JOBS = _phase_label_jobs()

@@ -71,6 +71,37 @@ rule phase_label:
         "../scripts/phases.py"
 
 
+# the grid's labellings, several points to a job (common.smk, batching); rule
+# phase_label stays for a point no batch holds
+for _index, _job in enumerate(PHASE_LABEL_JOBS):
+
+    rule:
+        name:
+            f"phase_labels_{_index}"
+        input:
+            _job["inputs"],
+        output:
+            labels=_job["labels"],
+            base=_job["bases"],
+        log:
+            batch=_job["log"],
+            points=_job["point_logs"],
+        conda:
+            "../envs/filsim.yaml"
+        threads: 1
+        resources:
+            mem_mb=1000,
+            runtime=30,
+        params:
+            phases=canonical(
+                config["phases"] | {"lyapunov_periods": PHASE_GRID["lyapunov_periods"]}
+            ),
+            sources=phase_label_sources(),
+            runs=PHASE_RUNS,
+        script:
+            "../scripts/phases_batch.py"
+
+
 rule phase_robustness:
     input:
         expand(

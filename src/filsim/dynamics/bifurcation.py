@@ -34,6 +34,11 @@ from .robustness import markdown_table, write_csv, write_text
 # four and period three solutions and also chaotic ones."
 PAPER_PERIODS = (2, 4, 3)
 
+# periods: a run whose periodic end has held for fewer than this many of its last
+# periods is counted apart. Near the period-3 window such ends are often a laminar
+# stretch of intermittent chaos that a longer run leaves again (docs/comparison.md)
+SHORT_HOLD = 100
+
 
 def attractor_period(phase: str, period: int) -> int:
     """The period a run ends on: 1 straight or buckled, p periodic, the settled period of
@@ -340,11 +345,20 @@ def window_to_files(
     return [e for e in found if e is not None]
 
 
+def short_holds(ds: xr.Dataset) -> np.ndarray:
+    """True per mubar where the run ends periodic but has held that end for fewer than
+    :data:`SHORT_HOLD` periods (its settle index against ``run_periods``)."""
+    held = int(ds.attrs["run_periods"]) - ds["settle_index"].values
+    return (ds["attractor_period"].values > 0) & (held < SHORT_HOLD)
+
+
 def periods_summary(ds: xr.Dataset) -> list[list]:
-    """Per attractor period found along mubar: how many values, lowest and highest mubar,
-    and whether the paper names it for figure 4."""
+    """Per attractor period found along mubar: how many values, how many of them held it
+    for fewer than :data:`SHORT_HOLD` periods at the run's end (:func:`short_holds`),
+    lowest and highest mubar, and whether the paper names it for figure 4."""
     mubar = ds["mubar"].values
     periods = ds["attractor_period"].values
+    short = short_holds(ds)
     rows = []
     for p in sorted(set(int(v) for v in periods) | set(PAPER_PERIODS) | {0}):
         at = mubar[periods == p]
@@ -353,6 +367,7 @@ def periods_summary(ds: xr.Dataset) -> list[list]:
             [
                 _period_text(p),
                 int(at.size),
+                int(short[periods == p].sum()) if p > 0 else "",
                 float(at.min()) if at.size else math.nan,
                 float(at.max()) if at.size else math.nan,
                 "yes" if named else "no",
@@ -363,7 +378,14 @@ def periods_summary(ds: xr.Dataset) -> list[list]:
 
 def summary_to_files(ds: xr.Dataset, csv_path: str | Path, md_path: str | Path) -> None:
     """:func:`periods_summary` as CSV and Markdown (fig. 4 against the paper's statement)."""
-    header = ["attractor", "mubar_values", "lowest_mubar", "highest_mubar", "named_by_paper"]
+    header = [
+        "attractor",
+        "mubar_values",
+        f"held_under_{SHORT_HOLD}_periods",
+        "lowest_mubar",
+        "highest_mubar",
+        "named_by_paper",
+    ]
     rows = periods_summary(ds)
     write_csv(csv_path, header, rows)
     write_text(
@@ -371,7 +393,11 @@ def summary_to_files(ds: xr.Dataset, csv_path: str | Path, md_path: str | Path) 
         f"# Attractors along mubar at sigma {ds.attrs.get('flow.sigma')} (fig. 4)\n\n"
         'The paper: "We find period two, period four and period three solutions and also '
         f'chaotic ones." Here, {ds.sizes["mubar"]} mubar values from '
-        f"{float(ds['mubar'].min()):.4g} to {float(ds['mubar'].max()):.4g}:\n\n"
+        f"{float(ds['mubar'].min()):.4g} to {float(ds['mubar'].max()):.4g}, "
+        f"{ds.attrs.get('run_periods')} periods each. `held_under_{SHORT_HOLD}_periods`: "
+        f"the values whose run had held its periodic end for fewer than {SHORT_HOLD} "
+        "periods when it stopped, which may be a laminar stretch of intermittent chaos "
+        "rather than the attractor:\n\n"
         f"{markdown_table(header, rows)}\n"
         f"filsim {ds.attrs.get('filsim_version')}, git {ds.attrs.get('git_revision')}\n",
     )

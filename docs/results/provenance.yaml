@@ -1,14 +1,15 @@
 filsim_version: 0.1.0
-git_revision: 7885cc97ab2e78d1513c0ee5de476143ff91f27a
+git_revision: 1102582f7e266162110e11d0f1d0b23437112c89
 python_version: 3.11.7
 numpy_version: 2.4.6
 numba_version: 0.68.1
 scipy_version: 1.17.1
 xarray_version: 2026.9.0
-created_utc: '2026-12-17T23:03:20+00:00'
+created_utc: '2026-12-18T06:03:18+00:00'
 host: vm
 configfiles:
 - config/config.yaml
+- config/docs_snapshot.yaml
 - config/smoke.yaml
 tables:
   table1_parameters:
@@ -25,7 +26,7 @@ tables:
   drag_comparison:
     title: Phases with local and with Rotne-Prager drag
     source: results/tables/drag_comparison.csv
-    sha256: 2501693081fb25518e18f8b01e6d6b8d38a8c55947a4399271a67810da0f7344
+    sha256: bd6430c042d1e56fca9e78d944c2fe4af166c445273f821d5c55a763acf77963
     rows: 1
   table2_cycles:
     title: 'Table II: periods of the converged cycles of the stroboscopic map'
@@ -40,7 +41,7 @@ tables:
   table2_entries:
     title: Table II entry by entry, each with its class and evidence
     source: results/tables/table2_entries.csv
-    sha256: d36e889922b3135bebea0ab294830a8389cad117e11f7c79af1e5ac1e0c6a366
+    sha256: 04d985c22b551a3cfffafb80da2b87a3792832c42598cf8483f0ba17469c14c0
     rows: 3
   table2_vs_paper:
     title: Table II against the paper's, cell by cell
@@ -53,15 +54,21 @@ tables:
     source: results/tables/mixing_summary.csv
     sha256: 94141a85e6112b2d079c430559d38014fdd8e8c92bfdb8b0a1efa93dffab218d
     rows: 24
+  mixing_summary_sigma0.75_mubar1.67e+06:
+    title: 'Mixing at sigma 0.75, mubar 1.67e+06 (tracers.points): the MSD slope,
+      the tails and the window''s state beside the paper''s claims'
+    source: results/tables/mixing_summary_sigma0.75_mubar1.67e+06.csv
+    sha256: 412f98e8a2d6ba1a3d52f4f9dc2a54f1da4d934f89f37e756fcb94f75e5360ff
+    rows: 24
   step_profile:
     title: 'Where an implicit step''s time goes: each kernel alone against one period'
     source: results/tables/step_profile.csv
-    sha256: b4bb80a277ce9395083e9c7bc1579c75ce834908a9539b6ae01ff48be05ad4ce
+    sha256: ea967574d2b67f3ebe42bf0c633ebbd882fa684c37fcf552dd25ba0d7320fe78
     rows: 9
   claims:
     title: The paper's claims, one by one
     source: results/claims.csv
-    sha256: d202756129bf01eacf9047c9f4c0f88f95f7eb72c634d84a5ee1965683ab0d78
+    sha256: ebe11c4fda01ae370663f4a50c8cd60f0e994adf3653fa480296e87695da36f5
     rows: 28
 config:
   scene:
@@ -233,6 +240,9 @@ config:
     snapshot_periods:
     - 1
     - 2
+    points:
+    - sigma: 0.75
+      mubar: 1670000.0
     bench:
       periods: 1
       warm_periods: 0
@@ -334,3 +344,7 @@ config:
       sigma: 1.0
   publish:
     dir: docs/results
+  batching:
+    runs_per_job: 8
+    phase_grid_bin_decades: 1.0
+    bifurcation_bin_decades: 0.05

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -99,8 +100,6 @@ def run_batches(runs, *, bin_decades: float, runs_per_job: int) -> list[list[Any
     jobs' items, each job in mubar order, the bins in the order of their first
     run in ``runs``.
     """
-    import math
-
     if bin_decades <= 0 or runs_per_job < 1:
         raise ValueError(
             f"run_batches: bin_decades must be > 0 and runs_per_job >= 1, got "

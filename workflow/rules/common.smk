@@ -22,7 +22,7 @@ from filsim.workflow import (
     validate_config,
 )
 from filsim.mixing.study import mixing_points
-from filsim.report.pages import REPORT_SECTIONS
+from filsim.report.pages import MIXING_FIGURES, REPORT_SECTIONS
 
 # a config mistake stops here with one line naming its key (exit status 2), before
 # any rule file builds a scene from it
@@ -58,13 +58,6 @@ for _point in config["cycles"]["points"]:
         )
 # the mixing studies: the tracers section's own point, then tracers.points
 MIXING_POINTS = mixing_points(config["tracers"])
-# tracers_figure's outputs (key: the script's name for it) -> figure name
-MIXING_FIGURES = {
-    "tracers": "fig5ab_tracers",
-    "msd": "fig5c_msd",
-    "cpdf": "fig5_cpdf",
-    "state": "fig5_window_state",
-}
 BIFURCATION_SIGMA = grid_label(config["bifurcation"]["sigma"])
 BIFURCATION_VALUES = log_values(**config["bifurcation"]["mubar"])
 BIFURCATION_MUBARS = [grid_label(m) for m in BIFURCATION_VALUES]
@@ -430,57 +423,69 @@ def theta_run_params(wildcards):
 
 # Short runs several to a job (config `batching`): every job is a process that pays
 # about 1.6 s of start-up (imports, numba's first call) before its first step, as much
-# as a fig.-4 run's first 130 periods. The rules phase_run and theta_run stay for one
-# run asked for by its file name; where a batch makes the file too, Snakemake prefers
-# the batch (a rule without wildcards).
+# as a fig.-4 run's first 130 periods. The rules phase_run, theta_run and phase_label
+# stay for one file asked for by its name; where a batch makes the file too, Snakemake
+# prefers the batch (a rule without wildcards).
 BATCHING = config["batching"]
 
 
-def _scenes_of(runs, scene_of):
-    return lambda wildcards: [
-        scene_of(SimpleNamespace(**run["wildcards"])) for run in runs
-    ]
-
-
-def batch_jobs(runs, scene_of, *, bin_decades, kind):
-    """The jobs of rule ``kind``'s runs, ``runs`` dicts of ``group`` (the file path's
-    directory below the rule's), ``wildcards`` and ``mubar`` (the config's value):
-    each job's run files, run logs, its own log and benchmark, and its scenes."""
+def batches(points, *, bin_decades, kind):
+    """Jobs of several points each (filsim.workflow.run_batches): ``points`` are dicts
+    with ``group`` (their files' folder below rule ``kind``'s), ``mubar`` (its file-name
+    label) and more; each job is a dict with its ``points`` and its own ``log`` and
+    ``benchmark`` paths."""
     jobs = []
-    batches = run_batches(
-        [(run["group"], run["mubar"], run) for run in runs],
+    for members in run_batches(
+        [(point["group"], MUBAR_OF[point["mubar"]], point) for point in points],
         bin_decades=bin_decades,
         runs_per_job=BATCHING["runs_per_job"],
-    )
-    for members in batches:
-        group = members[0]["group"]
-        first, last = (
-            members[0]["wildcards"]["mubar"],
-            members[-1]["wildcards"]["mubar"],
-        )
-        stem = f"{group}/batch_mubar{first}_to_{last}"
+    ):
+        first, last = members[0], members[-1]
+        stem = f"{first['group']}/batch_mubar{first['mubar']}_to_{last['mubar']}"
         jobs.append(
             {
-                "outputs": [f"results/{run['path']}.nc" for run in members],
-                "run_logs": [
-                    f"results/logs/{kind}/{run['path_below']}.log" for run in members
-                ],
+                "points": members,
                 "log": f"results/logs/{kind}/{stem}.log",
                 "benchmark": f"results/benchmarks/{kind}/{stem}.tsv",
-                "scenes": _scenes_of(members, scene_of),
             }
         )
     return jobs
 
 
-PHASE_RUN_JOBS = batch_jobs(
+def _scenes_of(points, scene_of):
+    return lambda wildcards: [
+        scene_of(SimpleNamespace(**point["wildcards"])) for point in points
+    ]
+
+
+def run_jobs(points, scene_of, *, bin_decades, kind, folder):
+    """Batches of simulation runs, the files of the rules named ``kind`` under
+    ``results/{folder}``. Per job its run files, run logs, log, benchmark and scenes
+    (``scene_of`` per run)."""
+    return [
+        {
+            "outputs": [
+                f"results/{folder}/{p['group']}/mubar{p['mubar']}.nc"
+                for p in job["points"]
+            ],
+            "run_logs": [
+                f"results/logs/{kind}/{p['group']}/mubar{p['mubar']}.log"
+                for p in job["points"]
+            ],
+            "log": job["log"],
+            "benchmark": job["benchmark"],
+            "scenes": _scenes_of(job["points"], scene_of),
+        }
+        for job in batches(points, bin_decades=bin_decades, kind=kind)
+    ]
+
+
+PHASE_RUN_JOBS = run_jobs(
     [
         {
             "group": f"{variant}/sigma{sigma}",
+            "mubar": mubar,
             "wildcards": {"variant": variant, "sigma": sigma, "mubar": mubar},
-            "mubar": MUBAR_OF[mubar],
-            "path": f"phase_grid/runs/{variant}/sigma{sigma}/mubar{mubar}",
-            "path_below": f"{variant}/sigma{sigma}/mubar{mubar}",
         }
         for variant in PHASE_RUNS
         for sigma in PHASE_SIGMAS
@@ -489,61 +494,51 @@ PHASE_RUN_JOBS = batch_jobs(
     phase_run_params,
     bin_decades=BATCHING["phase_grid_bin_decades"],
     kind="phase_run",
+    folder="phase_grid/runs",
 )
-THETA_RUN_JOBS = batch_jobs(
+THETA_RUN_JOBS = run_jobs(
     [
         {
             "group": f"sigma{BIFURCATION_SIGMA}",
+            "mubar": mubar,
             "wildcards": {"sigma": BIFURCATION_SIGMA, "mubar": mubar},
-            "mubar": MUBAR_OF[mubar],
-            "path": f"theta/runs/sigma{BIFURCATION_SIGMA}/mubar{mubar}",
-            "path_below": f"sigma{BIFURCATION_SIGMA}/mubar{mubar}",
         }
         for mubar in dict.fromkeys(BIFURCATION_MUBARS + ZOOM_MUBARS)
     ],
     theta_run_params,
     bin_decades=BATCHING["bifurcation_bin_decades"],
     kind="theta_run",
+    folder="theta/runs",
 )
-
-
-def _phase_label_jobs():
-    """The phase grid's labellings, several points to a job (bins as for the runs): each
-    job's run files (PHASE_RUNS per point, point by point), outputs and logs."""
-    jobs = []
-    points = [
-        (f"sigma{sigma}", MUBAR_OF[mubar], (sigma, mubar))
-        for sigma in PHASE_SIGMAS
-        for mubar in PHASE_MUBARS
-    ]
-    batches = run_batches(
-        points,
+# the grid's labellings, several points to a job in the runs' bins: each job's run files
+# (PHASE_RUNS per point, point by point), labels, base labels and logs
+PHASE_LABEL_JOBS = [
+    {
+        "inputs": [
+            f"results/phase_grid/runs/{run}/{p['group']}/mubar{p['mubar']}.nc"
+            for p in job["points"]
+            for run in PHASE_RUNS
+        ],
+        "labels": [
+            f"results/phase_grid/labels/{p['group']}/mubar{p['mubar']}.nc"
+            for p in job["points"]
+        ],
+        "bases": [
+            f"results/phases/{p['group']}/mubar{p['mubar']}.nc" for p in job["points"]
+        ],
+        "log": job["log"],
+        "point_logs": [
+            f"results/logs/phase_label/{p['group']}/mubar{p['mubar']}.log"
+            for p in job["points"]
+        ],
+    }
+    for job in batches(
+        [
+            {"group": f"sigma{s}", "mubar": m}
+            for s in PHASE_SIGMAS
+            for m in PHASE_MUBARS
+        ],
         bin_decades=BATCHING["phase_grid_bin_decades"],
-        runs_per_job=BATCHING["runs_per_job"],
+        kind="phase_label",
     )
-    for members in batches:
-        sigma = members[0][0]
-        stem = f"sigma{sigma}/batch_mubar{members[0][1]}_to_{members[-1][1]}"
-        jobs.append(
-            {
-                "inputs": [
-                    f"results/phase_grid/runs/{run}/sigma{s}/mubar{m}.nc"
-                    for s, m in members
-                    for run in PHASE_RUNS
-                ],
-                "labels": [
-                    f"results/phase_grid/labels/sigma{s}/mubar{m}.nc"
-                    for s, m in members
-                ],
-                "bases": [f"results/phases/sigma{s}/mubar{m}.nc" for s, m in members],
-                "log": f"results/logs/phase_label/{stem}.log",
-                "point_logs": [
-                    f"results/logs/phase_label/sigma{s}/mubar{m}.log"
-                    for s, m in members
-                ],
-            }
-        )
-    return jobs
-
-
-PHASE_LABEL_JOBS = _phase_label_jobs()
+]

@@ -47,6 +47,17 @@ for _index, _job in enumerate(PHASE_RUN_JOBS):
             "../scripts/simulate_batch.py"
 
 
+# what a point's labelling reads besides its runs, the same for one point (rule
+# phase_label) and for several (rules phase_labels_*)
+PHASE_LABEL_PARAMS = dict(
+    phases=canonical(
+        config["phases"] | {"lyapunov_periods": PHASE_GRID["lyapunov_periods"]}
+    ),
+    sources=phase_label_sources(),
+    runs=PHASE_RUNS,
+)
+
+
 rule phase_label:
     input:
         phase_label_input,
@@ -62,11 +73,7 @@ rule phase_label:
         mem_mb=1000,
         runtime=30,
     params:
-        phases=canonical(
-            config["phases"] | {"lyapunov_periods": PHASE_GRID["lyapunov_periods"]}
-        ),
-        sources=phase_label_sources(),
-        runs=PHASE_RUNS,
+        **PHASE_LABEL_PARAMS,
     script:
         "../scripts/phases.py"
 
@@ -93,11 +100,7 @@ for _index, _job in enumerate(PHASE_LABEL_JOBS):
             mem_mb=1000,
             runtime=30,
         params:
-            phases=canonical(
-                config["phases"] | {"lyapunov_periods": PHASE_GRID["lyapunov_periods"]}
-            ),
-            sources=phase_label_sources(),
-            runs=PHASE_RUNS,
+            **PHASE_LABEL_PARAMS,
         script:
             "../scripts/phases_batch.py"
 

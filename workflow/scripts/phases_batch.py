@@ -4,8 +4,7 @@ output.base[k] with its own log (log.points[k])."""
 
 import sys
 
-from filsim.dynamics.phase_files import classify_point_to_file
-from filsim.dynamics.phase_grid import BASE
+from filsim.dynamics.phase_grid import label_point_to_files
 from filsim.workflow import logged
 
 
@@ -15,10 +14,9 @@ def main(inputs, params, output, log):
     with logged(log.batch, output):
         for k, (labels, base, point_log) in enumerate(points):
             with logged(point_log, [labels, base]):
-                path_of = dict(zip(params.runs, inputs[k * n_runs : (k + 1) * n_runs], strict=True))
-                sources = [(name, path_of[run], periods) for name, run, periods in params.sources]
-                classify_point_to_file(
-                    sources, params.phases, labels, lyapunov_for=(BASE,), base_output=base
+                run_paths = inputs[k * n_runs : (k + 1) * n_runs]
+                label_point_to_files(
+                    run_paths, params.runs, params.sources, params.phases, labels, base
                 )
             print(f"point {k + 1}/{len(points)}: {labels}", file=sys.stderr)
 

@@ -158,3 +158,18 @@ def label_source(spec: Mapping[str, Any], variant: str) -> tuple[str, int | None
     if variant == LONG:
         return BASE, None
     return variant, None
+
+
+def label_point_to_files(run_paths, runs, label_sources, phases, labels, base):
+    """Label one grid point from its run files and write the labels (``labels``) and the
+    base run's label alone (``base``), with the Lyapunov estimate for the base run only.
+
+    ``run_paths``: one file per name in ``runs``; ``label_sources``: ``(label, run,
+    periods judged)`` per label (:func:`label_source`); ``phases``: the classification
+    settings (:func:`filsim.dynamics.phase_files.classify_point_to_file`).
+    """
+    from .phase_files import classify_point_to_file
+
+    path_of = dict(zip(runs, run_paths, strict=True))
+    sources = [(name, path_of[run], periods) for name, run, periods in label_sources]
+    return classify_point_to_file(sources, phases, labels, lyapunov_for=(BASE,), base_output=base)

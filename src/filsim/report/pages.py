@@ -247,6 +247,15 @@ FIGURE_PAGES = {
     ),
 }
 
+# the mixing study's figures (rule tracers_figure's outputs by the script's key), drawn
+# for the tracers section's own point and, named after it, for each of tracers.points
+MIXING_FIGURES = {
+    "tracers": "fig5ab_tracers",
+    "msd": "fig5c_msd",
+    "cpdf": "fig5_cpdf",
+    "state": "fig5_window_state",
+}
+
 BENCH_TITLES = {
     "work_precision": "work-precision: error against cost, per integrator",
     "spatial": "spatial: cost and error against N",
@@ -305,7 +314,7 @@ def report_pages(
 
     for study in mixing_points(config["tracers"])[1:]:
         point = "sigma {sigma:g}, mubar {mubar:g}".format(**study["spec"])
-        for name in ("fig5ab_tracers", "fig5c_msd", "fig5_cpdf", "fig5_window_state"):
+        for name in MIXING_FIGURES.values():
             section, label, title, caption = FIGURE_PAGES[name]
             add(
                 f"results/report/{name}{study['suffix']}.html",

@@ -11,6 +11,7 @@ from filsim.integrate.newton_matrix import (
     FACTOR_BLOCKS,
     factor,
     planar_newton_blocks,
+    planar_newton_lu,
     solve,
 )
 from filsim.model.jacobian import band_to_dense, jacobian_band, jacobian_band_tension_from
@@ -109,3 +110,37 @@ def test_planar_blocks_are_those_of_the_banded_jacobian(rng, n_beads):
             if 0 <= p - 2 + j < n_beads:
                 scale = np.abs(expected[p]).max()
                 np.testing.assert_allclose(got[p, j], expected[p, j], rtol=0, atol=1e-13 * scale)
+
+
+@pytest.mark.parametrize("n_beads", [3, 4, 5, 7, 64])
+def test_planar_assembly_and_lu_in_one_pass_are_the_two_passes_to_the_bit(rng, n_beads):
+    """planar_newton_lu is planar_newton_blocks followed by block_lu, every entry equal
+    (also those outside the matrix, which the solve does not read)."""
+    scene = Scene().replace({"filament.mubar": 3.35e5}).at_resolution(n_beads)
+    fparams, iparams = scene.packed()
+    a = scene.derived().rest_length
+    y = initial_positions(scene).ravel().copy() + 0.2 * a * rng.standard_normal(2 * n_beads)
+    other = y + 1e-3 * a * rng.standard_normal(y.size)
+    two_passes = np.full((n_beads, 5, 2, 2), np.nan)
+    one_pass = two_passes.copy()
+    planar_newton_blocks(0.3, y, other, fparams, iparams, 77.0, two_passes)
+    assert block_lu(two_passes, n_beads, 2) == 0
+    assert planar_newton_lu(0.3, y, other, fparams, iparams, 77.0, one_pass) == 0
+    np.testing.assert_array_equal(one_pass, two_passes)
+
+
+def test_planar_one_pass_lu_reports_the_singular_bead_as_block_lu_does(rng):
+    """With diag an eigenvalue of bead 0's block of J (no shear at t = 0, so the block is
+    symmetric and its eigenvalues real), the first pivot is singular in both."""
+    n_beads = 6
+    scene = Scene().replace({"filament.mubar": 3.35e5}).at_resolution(n_beads)
+    fparams, iparams = scene.packed()
+    a = scene.derived().rest_length
+    y = initial_positions(scene).ravel().copy() + 0.2 * a * rng.standard_normal(2 * n_beads)
+    minus_j = np.zeros((n_beads, 5, 2, 2))
+    planar_newton_blocks(0.0, y, y, fparams, iparams, 0.0, minus_j)
+    diag = -np.linalg.eigvalsh(minus_j[0, 2])[0]
+    two_passes = np.zeros_like(minus_j)
+    planar_newton_blocks(0.0, y, y, fparams, iparams, diag, two_passes)
+    assert block_lu(two_passes, n_beads, 2) == 1
+    assert planar_newton_lu(0.0, y, y, fparams, iparams, diag, np.zeros_like(minus_j)) == 1

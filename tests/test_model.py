@@ -19,6 +19,7 @@ from filsim.model.jacobian import (
     jacobian_band_tension_from,
 )
 from filsim.model.rhs import (
+    I_FLOW,
     P_KBEND,
     P_KSTRETCH,
     P_MU0,
@@ -26,6 +27,7 @@ from filsim.model.rhs import (
     is_autonomous,
     rhs,
     rhs_time_derivative,
+    shear_rate_at,
 )
 
 EPS = np.finfo(np.float64).eps
@@ -167,6 +169,21 @@ def test_rhs_is_drag_times_force_plus_shear(make_scene, bent_chain, flow):
     velocity = _rhs(t, positions.ravel(), fparams, iparams).reshape(positions.shape)
     np.testing.assert_allclose(velocity, expected, rtol=1e-13, atol=1e-13 * np.abs(expected).max())
     assert is_autonomous(iparams) == (flow != "periodic_shear")
+
+
+@pytest.mark.parametrize("n_beads", [3, 4, 12, 64])
+def test_planar_rhs_in_one_pass_is_forces_then_drag_then_flow_to_the_bit(
+    make_scene, bent_chain, n_beads
+):
+    """The planar right-hand side (one pass over the bonds, no temporaries) does the
+    arithmetic of elastic_forces, then the drag, then the shear, in the same order."""
+    scene = make_scene({"filament.n_beads": n_beads, "filament.mubar": 1e4})
+    fparams, iparams = scene.packed()
+    flat = bent_chain(n_beads, 2, fparams[P_REST]).ravel()
+    t = 0.3
+    expected = _forces(flat, 2, fparams) * fparams[P_MU0]
+    expected[0::2] += shear_rate_at(t, fparams, iparams[I_FLOW]) * flat[1::2]
+    np.testing.assert_array_equal(_rhs(t, flat, fparams, iparams), expected)
 
 
 @pytest.mark.parametrize("dim", [2, 3])

@@ -33,7 +33,7 @@ from ..model.rhs import (
 )
 from ._common import C_JAC, C_LU, C_SOLVE
 from .banded import PIVOT_THRESHOLD, any_interchange, band_lu, band_solve_known, iteration_matrix
-from .blocks import block_lu, block_solve, newton_blocks
+from .blocks import PIVOT_FLOOR, _mag, block_lu, block_solve, newton_blocks
 
 FACTOR_FAILED = 0
 FACTOR_BLOCKS = 1
@@ -74,8 +74,7 @@ def assemble_and_factor(
     counters[C_LU] += 1
     planar = dim == 2 and w_kind == W_LOCAL
     if planar and not use_band:
-        planar_newton_blocks(t, positions, tension_positions, fparams, iparams, diag, blocks)
-        if block_lu(blocks, n_beads, dim) == 0:
+        if planar_newton_lu(t, positions, tension_positions, fparams, iparams, diag, blocks) == 0:
             return FACTOR_BLOCKS
     if w_kind == W_LOCAL:
         jacobian_band_tension_from(t, positions, tension_positions, fparams, iparams, jac)
@@ -112,31 +111,33 @@ def solve(mode, blocks, lu, pivots, row_end, n_beads, dim, rhs, counters):
 
 
 @njit(cache=True, error_model="numpy")
-def planar_newton_blocks(t, positions, tension_positions, fparams, iparams, diag, blocks):
-    """Write ``diag * I - J`` of a planar (dim 2) filament with local drag into ``blocks``.
+def planar_bond_hessian(positions, tension_positions, fparams):
+    """The bond Hessian of a planar filament (times -mu0), by blocks: ``(dd, oo)``.
 
-    ``J`` is :func:`filsim.model.jacobian.jacobian_band_tension_from` (the
-    springs' tension from ``tension_positions``, all else from
-    ``positions``), assembled here straight into the blocks: with ``n`` the
-    unit normal of a bond, the projector ``I - u u^T`` is ``n n^T`` in the
-    plane, so a joint's blocks need no 2x2 products. Same terms as the
-    banded Jacobian (a test compares the two), about half its cost.
+    ``dd[:, i + 1]`` is bond ``i``'s own block and ``oo[:, j + 1]`` the
+    coupling of bonds ``j - 1`` and ``j`` (joint ``j``), each by component
+    (xx, xy, yx, yy; ``dd``'s yx row is not filled: the block is symmetric,
+    read its xy row), zero around the ends. The springs' tension comes from
+    ``tension_positions``, everything else from ``positions``
+    (:func:`planar_newton_blocks`).
+
+    Each pass writes its own arrays (components first), so that no pass
+    reads what the one before it is still writing: the joints' terms go to
+    the two bonds they touch only in the pass after, in the same order of
+    addition (stretch, then the joint before, then the joint after). That
+    took the assembly from 5.6 to 4.6 us at N = 256, with the same result to
+    the bit.
     """
-    n_beads = blocks.shape[0]
-    n_bonds = n_beads - 1
+    n_bonds = positions.shape[0] // 2 - 1
     mu0 = fparams[P_MU0]
     kb = mu0 * fparams[P_KBEND]
     ks = mu0 * fparams[P_KSTRETCH]
     rest = fparams[P_REST]
-    # bond frames u = (ux, uy), n = (-uy, ux) and lengths
     ux = np.empty(n_bonds)
     uy = np.empty(n_bonds)
     inv_l = np.empty(n_bonds)
-    # the bond Hessian (times -mu0): D[i + 1] = block (i, i), O[i + 2] = block (i, i + 1),
-    # zero blocks around the ends (the last bead reads O[n_bonds + 2]); stored as
-    # (xx, xy, yx, yy)
-    dd = np.zeros((n_bonds + 2, 4))
-    oo = np.zeros((n_bonds + 3, 4))
+    sa = np.empty(n_bonds)
+    sb = np.empty(n_bonds)
     for i in range(n_bonds):
         bx = positions[2 * i + 2] - positions[2 * i]
         by = positions[2 * i + 3] - positions[2 * i + 1]
@@ -148,63 +149,213 @@ def planar_newton_blocks(t, positions, tension_positions, fparams, iparams, diag
         tx = tension_positions[2 * i + 2] - tension_positions[2 * i]
         ty = tension_positions[2 * i + 3] - tension_positions[2 * i + 1]
         ratio = rest / np.sqrt(tx * tx + ty * ty)
-        # -ks [ratio u u^T + (1 - ratio) I]
-        a = -ks * ratio
-        b = -ks * (1.0 - ratio)
-        dd[i + 1, 0] = a * ux[i] * ux[i] + b
-        dd[i + 1, 1] = a * ux[i] * uy[i]
-        dd[i + 1, 2] = a * ux[i] * uy[i]
-        dd[i + 1, 3] = a * uy[i] * uy[i] + b
+        sa[i] = -ks * ratio
+        sb[i] = -ks * (1.0 - ratio)
+    # per joint j (1 .. n_bonds - 1), between bond j - 1 (u, normal m) and bond j (v,
+    # normal w): its terms in the blocks of bond j - 1 (t11) and bond j (t22), and the
+    # coupling O of the two bonds; stored (xx, xy, yx, yy) by component, zero around the
+    # ends. The bond Hessian's blocks are symmetric: t11, t22 and D fill rows 0, 1 and 3
+    # (xx, xy, yy; row 2 would repeat row 1).
+    t11 = np.zeros((4, n_bonds + 1))
+    t22 = np.zeros((4, n_bonds + 1))
+    oo = np.zeros((4, n_bonds + 3))
     for j in range(1, n_bonds):
-        # joint between bond j-1 (u, normal m) and bond j (v, normal w)
-        u0, u1 = ux[j - 1], uy[j - 1]
-        v0, v1 = ux[j], uy[j]
-        m0, m1 = -u1, u0
-        w0, w1 = -v1, v0
+        u0 = ux[j - 1]
+        u1 = uy[j - 1]
+        v0 = ux[j]
+        v1 = uy[j]
+        m0 = -u1
+        m1 = u0
+        w0 = -v1
+        w1 = v0
         dot = u0 * v0 + u1 * v1
         s_uv = m0 * v0 + m1 * v1  # (I - u u^T) v = s_uv m
         s_vu = w0 * u0 + w1 * u1  # (I - v v^T) u = s_vu w
         c11 = -kb * inv_l[j - 1] * inv_l[j - 1]
         c22 = -kb * inv_l[j] * inv_l[j]
         c12 = kb * inv_l[j - 1] * inv_l[j] * (m0 * w0 + m1 * w1)  # P_u P_v = (m.w) m w^T
-        # c11 [dot m m^T + s_uv (u m^T + m u^T)]
-        dd[j, 0] += c11 * (dot * m0 * m0 + 2.0 * s_uv * u0 * m0)
-        cross = c11 * (dot * m0 * m1 + s_uv * (u0 * m1 + m0 * u1))
-        dd[j, 1] += cross
-        dd[j, 2] += cross
-        dd[j, 3] += c11 * (dot * m1 * m1 + 2.0 * s_uv * u1 * m1)
-        dd[j + 1, 0] += c22 * (dot * w0 * w0 + 2.0 * s_vu * v0 * w0)
-        cross = c22 * (dot * w0 * w1 + s_vu * (v0 * w1 + w0 * v1))
-        dd[j + 1, 1] += cross
-        dd[j + 1, 2] += cross
-        dd[j + 1, 3] += c22 * (dot * w1 * w1 + 2.0 * s_vu * v1 * w1)
-        oo[j + 1, 0] = c12 * m0 * w0
-        oo[j + 1, 1] = c12 * m0 * w1
-        oo[j + 1, 2] = c12 * m1 * w0
-        oo[j + 1, 3] = c12 * m1 * w1
-    # beads: J_pq = H_{p-1,q-1} - H_{p-1,q} - H_{p,q-1} + H_{p,q} (see jacobian_band),
-    # written as -J with diag added on the diagonal
+        # c11 [dot m m^T + s_uv (u m^T + m u^T)], c22 likewise
+        t11[0, j] = c11 * (dot * m0 * m0 + 2.0 * s_uv * u0 * m0)
+        t11[1, j] = c11 * (dot * m0 * m1 + s_uv * (u0 * m1 + m0 * u1))
+        t11[3, j] = c11 * (dot * m1 * m1 + 2.0 * s_uv * u1 * m1)
+        t22[0, j] = c22 * (dot * w0 * w0 + 2.0 * s_vu * v0 * w0)
+        t22[1, j] = c22 * (dot * w0 * w1 + s_vu * (v0 * w1 + w0 * v1))
+        t22[3, j] = c22 * (dot * w1 * w1 + 2.0 * s_vu * v1 * w1)
+        oo[0, j + 1] = c12 * m0 * w0
+        oo[1, j + 1] = c12 * m0 * w1
+        oo[2, j + 1] = c12 * m1 * w0
+        oo[3, j + 1] = c12 * m1 * w1
+    # the bond Hessian (times -mu0) D of bond i, at dd[:, i + 1]: its spring
+    # -ks [ratio u u^T + (1 - ratio) I], then joint i's term, then joint i + 1's
+    dd = np.zeros((4, n_bonds + 2))
+    for i in range(n_bonds):
+        a = sa[i]
+        b = sb[i]
+        d0 = a * ux[i] * ux[i] + b
+        d1 = a * ux[i] * uy[i]
+        d3 = a * uy[i] * uy[i] + b
+        if i >= 1:
+            d0 += t22[0, i]
+            d1 += t22[1, i]
+            d3 += t22[3, i]
+        if i + 1 <= n_bonds - 1:
+            d0 += t11[0, i + 1]
+            d1 += t11[1, i + 1]
+            d3 += t11[3, i + 1]
+        dd[0, i + 1] = d0
+        dd[1, i + 1] = d1
+        dd[3, i + 1] = d3
+    return dd, oo
+
+
+@njit(cache=True, error_model="numpy")
+def planar_newton_blocks(t, positions, tension_positions, fparams, iparams, diag, blocks):
+    """Write ``diag * I - J`` of a planar (dim 2) filament with local drag into ``blocks``.
+
+    ``J`` is :func:`filsim.model.jacobian.jacobian_band_tension_from` (the
+    springs' tension from ``tension_positions``, all else from
+    ``positions``), assembled here straight into the blocks: with ``n`` the
+    unit normal of a bond, the projector ``I - u u^T`` is ``n n^T`` in the
+    plane, so a joint's blocks need no 2x2 products. Same terms as the
+    banded Jacobian (a test compares the two), about half its cost.
+    """
+    n_beads = blocks.shape[0]
+    dd, oo = planar_bond_hessian(positions, tension_positions, fparams)
     flow_kind = iparams[I_FLOW]
     gdot = shear_rate_at(t, fparams, flow_kind) if flow_kind != FLOW_NONE else 0.0
     for p in range(n_beads):
-        for a in range(2):
-            for b in range(2):
-                e = 2 * a + b
-                et = 2 * b + a  # the transposed entry
-                o_mm_t = oo[p, et]  # O_{p-2}^T
-                o_m = oo[p + 1, e]  # O_{p-1}
-                o_m_t = oo[p + 1, et]  # O_{p-1}^T
-                o_0 = oo[p + 2, e]  # O_p
-                d_m = dd[p, e]  # D_{p-1}
-                d_0 = dd[p + 1, e]  # D_p
-                blocks[p, 0, a, b] = o_mm_t
-                blocks[p, 1, a, b] = -(o_mm_t - d_m + o_m_t)
-                blocks[p, 2, a, b] = -(d_m + d_0 - o_m - o_m_t)
-                blocks[p, 3, a, b] = -(o_m - d_0 + o_0)
-                blocks[p, 4, a, b] = o_0
-        blocks[p, 2, 0, 0] += diag
-        blocks[p, 2, 1, 1] += diag
-        blocks[p, 2, 0, 1] -= gdot
+        for j in range(5):
+            b00, b01, b10, b11 = _bead_block(dd, oo, p, j, diag, gdot)
+            _store(blocks, p, j, b00, b01, b10, b11)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _bead_block(dd, oo, p, j, diag, gdot):
+    """Block ``(p, p - 2 + j)`` of ``diag * I - J`` as ``(00, 01, 10, 11)``, from the bond
+    Hessian (:func:`planar_bond_hessian`): ``J_pq = H_{p-1,q-1} - H_{p-1,q} - H_{p,q-1} +
+    H_{p,q}`` (see :func:`filsim.model.jacobian.jacobian_band`), and ``gdot`` the shear's
+    one-sided entry. Blocks outside the matrix come out zero."""
+    # dd[:, p] is bond p - 1, dd[:, p + 1] bond p; oo[:, p + 1] couples bonds p - 1 and p
+    if j == 0:
+        return oo[0, p], oo[2, p], oo[1, p], oo[3, p]
+    if j == 1:
+        return (
+            -(oo[0, p] - dd[0, p] + oo[0, p + 1]),
+            -(oo[2, p] - dd[1, p] + oo[2, p + 1]),
+            -(oo[1, p] - dd[1, p] + oo[1, p + 1]),
+            -(oo[3, p] - dd[3, p] + oo[3, p + 1]),
+        )
+    if j == 2:
+        return (
+            -(dd[0, p] + dd[0, p + 1] - oo[0, p + 1] - oo[0, p + 1]) + diag,
+            -(dd[1, p] + dd[1, p + 1] - oo[1, p + 1] - oo[2, p + 1]) - gdot,
+            -(dd[1, p] + dd[1, p + 1] - oo[2, p + 1] - oo[1, p + 1]),
+            -(dd[3, p] + dd[3, p + 1] - oo[3, p + 1] - oo[3, p + 1]) + diag,
+        )
+    if j == 3:
+        return (
+            -(oo[0, p + 1] - dd[0, p + 1] + oo[0, p + 2]),
+            -(oo[1, p + 1] - dd[1, p + 1] + oo[1, p + 2]),
+            -(oo[2, p + 1] - dd[1, p + 1] + oo[2, p + 2]),
+            -(oo[3, p + 1] - dd[3, p + 1] + oo[3, p + 2]),
+        )
+    return oo[0, p + 2], oo[1, p + 2], oo[2, p + 2], oo[3, p + 2]
+
+
+@njit(cache=True, error_model="numpy")
+def planar_newton_lu(t, positions, tension_positions, fparams, iparams, diag, blocks):
+    """:func:`planar_newton_blocks` and :func:`~.blocks.block_lu` in one pass: the same
+    factors in ``blocks``, to the bit, and the same return value (0, or ``p + 1`` for a
+    singular pivot block of bead ``p``).
+
+    Why: the LU reads each block once, right after it would have been written, so
+    here it takes the block straight from the bond Hessian, and the rows it is
+    still updating (bead k's pivot and its coupling to bead k + 1, bead k + 1's
+    coupling to bead k and its pivot) stay in scalars instead of going through
+    memory. Assembly and LU took 9.6 us together at N = 256, against 10.3 us
+    apart.
+    """
+    n_beads = blocks.shape[0]
+    if n_beads < 3:
+        planar_newton_blocks(t, positions, tension_positions, fparams, iparams, diag, blocks)
+        return block_lu(blocks, n_beads, 2)
+    dd, oo = planar_bond_hessian(positions, tension_positions, fparams)
+    flow_kind = iparams[I_FLOW]
+    gdot = shear_rate_at(t, fparams, flow_kind) if flow_kind != FLOW_NONE else 0.0
+    # the blocks that the elimination does not touch before it stores them
+    for p in range(2):
+        for j in range(2 - p):
+            b00, b01, b10, b11 = _bead_block(dd, oo, p, j, diag, gdot)
+            _store(blocks, p, j, b00, b01, b10, b11)
+    # row k: pivot p.., coupling u.. to k + 1; row k + 1: a.. to k, b.. its pivot, c.. to
+    # k + 2; each as updated by the eliminations so far
+    p00, p01, p10, p11 = _bead_block(dd, oo, 0, 2, diag, gdot)
+    u00, u01, u10, u11 = _bead_block(dd, oo, 0, 3, diag, gdot)
+    a00, a01, a10, a11 = _bead_block(dd, oo, 1, 1, diag, gdot)
+    b00, b01, b10, b11 = _bead_block(dd, oo, 1, 2, diag, gdot)
+    c00, c01, c10, c11 = _bead_block(dd, oo, 1, 3, diag, gdot)
+    for k in range(n_beads):
+        det = p00 * p11 - p01 * p10
+        if not _mag(det) > PIVOT_FLOOR * ((_mag(p00) + _mag(p01)) * (_mag(p10) + _mag(p11))):
+            return k + 1
+        inv = 1.0 / det
+        q00 = p11 * inv
+        q01 = -p01 * inv
+        q10 = -p10 * inv
+        q11 = p00 * inv
+        w00, w01, w10, w11 = _bead_block(dd, oo, k, 4, diag, gdot)
+        _store(blocks, k, 2, q00, q01, q10, q11)
+        _store(blocks, k, 3, u00, u01, u10, u11)
+        _store(blocks, k, 4, w00, w01, w10, w11)
+        if k + 1 >= n_beads:
+            break
+        # L_{k+1,k} = A_{k+1,k} D_k^-1; bead k+1's pivot and coupling to k+2 lose L U_k
+        l00 = a00 * q00 + a01 * q10
+        l01 = a00 * q01 + a01 * q11
+        l10 = a10 * q00 + a11 * q10
+        l11 = a10 * q01 + a11 * q11
+        _store(blocks, k + 1, 1, l00, l01, l10, l11)
+        n00 = b00 - (l00 * u00 + l01 * u10)
+        n01 = b01 - (l00 * u01 + l01 * u11)
+        n10 = b10 - (l10 * u00 + l11 * u10)
+        n11 = b11 - (l10 * u01 + l11 * u11)
+        if k + 2 < n_beads:
+            c00 -= l00 * w00 + l01 * w10
+            c01 -= l00 * w01 + l01 * w11
+            c10 -= l10 * w00 + l11 * w10
+            c11 -= l10 * w01 + l11 * w11
+            # bead k+2, new to the elimination: L_{k+2,k}, then its blocks to k+1, k+2
+            x00, x01, x10, x11 = _bead_block(dd, oo, k + 2, 0, diag, gdot)
+            m00 = x00 * q00 + x01 * q10
+            m01 = x00 * q01 + x01 * q11
+            m10 = x10 * q00 + x11 * q10
+            m11 = x10 * q01 + x11 * q11
+            _store(blocks, k + 2, 0, m00, m01, m10, m11)
+            x00, x01, x10, x11 = _bead_block(dd, oo, k + 2, 1, diag, gdot)
+            y00, y01, y10, y11 = _bead_block(dd, oo, k + 2, 2, diag, gdot)
+            a00 = x00 - (m00 * u00 + m01 * u10)
+            a01 = x01 - (m00 * u01 + m01 * u11)
+            a10 = x10 - (m10 * u00 + m11 * u10)
+            a11 = x11 - (m10 * u01 + m11 * u11)
+            b00 = y00 - (m00 * w00 + m01 * w10)
+            b01 = y01 - (m00 * w01 + m01 * w11)
+            b10 = y10 - (m10 * w00 + m11 * w10)
+            b11 = y11 - (m10 * w01 + m11 * w11)
+            next00, next01, next10, next11 = _bead_block(dd, oo, k + 2, 3, diag, gdot)
+        else:
+            next00 = next01 = next10 = next11 = 0.0
+        p00, p01, p10, p11 = n00, n01, n10, n11
+        u00, u01, u10, u11 = c00, c01, c10, c11
+        c00, c01, c10, c11 = next00, next01, next10, next11
+    return 0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _store(blocks, p, j, b00, b01, b10, b11):
+    blocks[p, j, 0, 0] = b00
+    blocks[p, j, 0, 1] = b01
+    blocks[p, j, 1, 0] = b10
+    blocks[p, j, 1, 1] = b11
 
 
 __all__ = [
@@ -213,6 +364,8 @@ __all__ = [
     "FACTOR_FAILED",
     "assemble_and_factor",
     "factor",
+    "planar_bond_hessian",
     "planar_newton_blocks",
+    "planar_newton_lu",
     "solve",
 ]

@@ -44,7 +44,10 @@ def test_counts_are_those_of_the_period_and_the_parts_add_up(tmp_path):
     ds.to_netcdf(path)
     rows = write_profile_table(path, tmp_path / "p.csv", tmp_path / "p.md")
     assert [r["kernel"] for r in rows] == [*COMPONENTS, "step_control", "period"]
-    assert "| block-pentadiagonal LU |" in (tmp_path / "p.md").read_text()
+    assert (
+        "| Newton matrix diag*I - J assembled and block-factored in one pass |"
+        in (tmp_path / "p.md").read_text()
+    )
 
 
 def test_non_local_drag_is_refused():

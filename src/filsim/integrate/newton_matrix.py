@@ -12,7 +12,9 @@ Why the planar filament has its own assembly (:func:`planar_newton_blocks`):
 building the band Jacobian and then copying it into blocks cost 2.3 times
 as much as writing the blocks directly (12.7 against 5.6 us at N = 256 on a
 shared machine where a right-hand side took 3.6 us), and the Jacobian is
-the largest part of a step after the factorisation.
+the largest part of a step after the factorisation. A step assembles and
+factors in one pass (:func:`planar_newton_lu`), which gives the two passes'
+factors to the bit.
 """
 
 from __future__ import annotations

@@ -225,7 +225,7 @@ def stiffness_figure(ds: xr.Dataset):
 def profile_figure(ds: xr.Dataset):
     """Where a period's CPU time goes (the step profile): left, ms per period in each
     kernel a step calls and in the rest of the step; right, each kernel's time per call,
-    the block kernels beside the banded ones they replaced."""
+    beside the kernels they replaced (two-pass blocks, banded)."""
     names = [str(c) for c in ds["component"].values]
     used = [c for c in names if np.isfinite(float(ds["calls_per_period"].sel(component=c)))]
     fig, (ax_p, ax_c) = plt.subplots(1, 2, figsize=(11, 3.8))
@@ -249,7 +249,7 @@ def profile_figure(ds: xr.Dataset):
     ax_c.barh(names, per_call, color=colours)
     for k, v in enumerate(per_call):
         ax_c.text(v, k, f" {v:.2f}", va="center", fontsize=8)
-    ax_c.set_xlabel("CPU time per call, alone [us] (orange: the banded kernels replaced)")
+    ax_c.set_xlabel("CPU time per call, alone [us] (orange: the kernels they replaced)")
     ax_c.invert_yaxis()
     ax_c.set_xlim(0, max(per_call) * 1.3)
     a = ds.attrs

@@ -7,9 +7,10 @@ kernels alone in a compiled loop on a state of that period. The product of a
 kernel's count and its time alone is the least the period can spend in it; what
 the period costs beyond the sum of those products is the rest of the step: the
 predictor, the error norm, the step and order control and the history updates
-("step control" below). The banded Jacobian and the pivoted banded LU and solve,
-which the block factorisation replaced, are timed too, so that a reader sees
-what the blocks saved.
+("step control" below). What the one-pass assembly and LU replaced is timed too,
+so that a reader sees what each change saved: the same matrix assembled into
+blocks and factored in two passes, and the banded Jacobian with the pivoted
+banded LU and solve from before the blocks.
 
 Times are CPU times of this thread (``time.thread_time``), medians over
 ``repeats`` loops of ``loops`` calls, so that another process on the machine
@@ -27,7 +28,7 @@ from numba import njit
 from ..integrate import COUNTER_NAMES, N_COUNTERS, STATUS_OK
 from ..integrate.banded import PIVOT_THRESHOLD, band_lu, band_solve, iteration_matrix
 from ..integrate.blocks import block_lu, block_solve
-from ..integrate.newton_matrix import planar_newton_blocks
+from ..integrate.newton_matrix import planar_newton_blocks, planar_newton_lu
 from ..model.jacobian import jacobian_band
 from ..model.rhs import rhs
 from ..scene import Scene
@@ -37,21 +38,23 @@ from ._common import _bench_attrs, _complete, buckled_state
 # default kernels, shown for comparison)
 COMPONENTS = {
     "rhs": "n_rhs",
-    "newton_matrix_blocks": "n_jac",
-    "block_lu": "n_lu",
+    "newton_lu": "n_lu",
     "block_solve": "n_solve",
+    "newton_matrix_blocks": None,
+    "block_lu": None,
     "jacobian_band": None,
     "band_lu": None,
     "band_solve": None,
 }
 COMPONENT_NAMES = {
     "rhs": "right-hand side (forces, drag, flow)",
-    "newton_matrix_blocks": "Newton matrix diag*I - J written into 2x2 blocks",
-    "block_lu": "block-pentadiagonal LU",
+    "newton_lu": "Newton matrix diag*I - J assembled and block-factored in one pass",
     "block_solve": "block forward and back substitution",
-    "jacobian_band": "banded Jacobian (previous release)",
-    "band_lu": "iteration matrix and pivoted banded LU (previous release)",
-    "band_solve": "pivoted banded solve (previous release)",
+    "newton_matrix_blocks": "Newton matrix written into 2x2 blocks (two passes, first)",
+    "block_lu": "block-pentadiagonal LU (two passes, second)",
+    "jacobian_band": "banded Jacobian (before the blocks)",
+    "band_lu": "iteration matrix and pivoted banded LU (before the blocks)",
+    "band_solve": "pivoted banded solve (before the blocks)",
 }
 
 
@@ -65,6 +68,12 @@ def _loop_rhs(n, t, y, fparams, iparams, out):
 def _loop_newton_blocks(n, t, y, fparams, iparams, diag, blocks):
     for _ in range(n):
         planar_newton_blocks(t, y, y, fparams, iparams, diag, blocks)
+
+
+@njit(cache=True)
+def _loop_newton_lu(n, t, y, fparams, iparams, diag, blocks):
+    for _ in range(n):
+        planar_newton_lu(t, y, y, fparams, iparams, diag, blocks)
 
 
 @njit(cache=True)
@@ -193,6 +202,9 @@ def step_profile(
 
     unit = {
         "rhs": _cpu_per_call(_loop_rhs, (t, y, fparams, iparams, out), loops, repeats),
+        "newton_lu": _cpu_per_call(
+            _loop_newton_lu, (t, y, fparams, iparams, diag, blocks.copy()), loops, repeats
+        ),
         "newton_matrix_blocks": _cpu_per_call(
             _loop_newton_blocks, (t, y, fparams, iparams, diag, blocks), loops, repeats
         ),

@@ -1,11 +1,11 @@
 filsim_version: 0.1.0
-git_revision: 1102582f7e266162110e11d0f1d0b23437112c89
+git_revision: 480739e2ee1dcf24926153780b01557ce5bb6150
 python_version: 3.11.7
 numpy_version: 2.4.6
 numba_version: 0.68.1
 scipy_version: 1.17.1
 xarray_version: 2026.9.0
-created_utc: '2026-12-18T06:03:18+00:00'
+created_utc: '2026-12-18T08:36:38+00:00'
 host: vm
 configfiles:
 - config/config.yaml
@@ -26,7 +26,7 @@ tables:
   drag_comparison:
     title: Phases with local and with Rotne-Prager drag
     source: results/tables/drag_comparison.csv
-    sha256: bd6430c042d1e56fca9e78d944c2fe4af166c445273f821d5c55a763acf77963
+    sha256: 2501693081fb25518e18f8b01e6d6b8d38a8c55947a4399271a67810da0f7344
     rows: 1
   table2_cycles:
     title: 'Table II: periods of the converged cycles of the stroboscopic map'
@@ -41,7 +41,7 @@ tables:
   table2_entries:
     title: Table II entry by entry, each with its class and evidence
     source: results/tables/table2_entries.csv
-    sha256: 04d985c22b551a3cfffafb80da2b87a3792832c42598cf8483f0ba17469c14c0
+    sha256: d36e889922b3135bebea0ab294830a8389cad117e11f7c79af1e5ac1e0c6a366
     rows: 3
   table2_vs_paper:
     title: Table II against the paper's, cell by cell
@@ -63,12 +63,12 @@ tables:
   step_profile:
     title: 'Where an implicit step''s time goes: each kernel alone against one period'
     source: results/tables/step_profile.csv
-    sha256: ea967574d2b67f3ebe42bf0c633ebbd882fa684c37fcf552dd25ba0d7320fe78
-    rows: 9
+    sha256: f88298322b88a645d09369a420a8f333c7ca0901324473dabef3d9180b32abfe
+    rows: 10
   claims:
     title: The paper's claims, one by one
     source: results/claims.csv
-    sha256: ebe11c4fda01ae370663f4a50c8cd60f0e994adf3653fa480296e87695da36f5
+    sha256: 271279aa7cd39c7fbc8cc1423ad591086bfc5e0dd229274608eaad9a0f645577
     rows: 28
 config:
   scene:

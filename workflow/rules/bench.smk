@@ -59,3 +59,21 @@ rule profile_table:
         runtime=5,
     script:
         "../scripts/profile_table.py"
+
+
+rule work_precision_table:
+    input:
+        "results/bench/work_precision.nc",
+    output:
+        csv="results/tables/work_precision_summary.csv",
+        md="results/tables/work_precision_summary.md",
+    log:
+        "results/logs/work_precision_table.log",
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/work_precision_table.py"

@@ -139,15 +139,23 @@ def get_final_output():
         mubar=MUBARS,
         ext=["png", "pdf"],
     )
-    bench = expand(
-        "results/figures/bench/{study}.{ext}",
-        study=[
-            s
-            for s in ("work_precision", "spatial", "stiffness", "profile")
-            if s in config["bench"]
-        ],
-        ext=["png", "pdf"],
-    ) + (["results/tables/step_profile.csv"] if "profile" in config["bench"] else [])
+    bench = (
+        expand(
+            "results/figures/bench/{study}.{ext}",
+            study=[
+                s
+                for s in ("work_precision", "spatial", "stiffness", "profile")
+                if s in config["bench"]
+            ],
+            ext=["png", "pdf"],
+        )
+        + (["results/tables/step_profile.csv"] if "profile" in config["bench"] else [])
+        + (
+            ["results/tables/work_precision_summary.csv"]
+            if "work_precision" in config["bench"]
+            else []
+        )
+    )
     figures = expand(
         "results/figures/{name}.{ext}",
         name=[
@@ -349,6 +357,17 @@ for _study in MIXING_POINTS[1:]:
         "Mixing summary, sigma {sigma:g}, mubar {mubar:g}".format(**_study["spec"]),
         "mixing_summary.rst",
         md=f"results/tables/mixing_summary{_study['suffix']}.md",
+    )
+
+if "work_precision" in config["bench"]:
+    publish_table(
+        "work_precision_summary",
+        "results/tables/work_precision_summary.csv",
+        "What an error costs: the cheapest time per period within an error of 1e-6 and 1e-9",
+        "accuracy",
+        "Work-precision summary",
+        "work_precision_summary.rst",
+        md="results/tables/work_precision_summary.md",
     )
 
 if "profile" in config["bench"]:

@@ -697,3 +697,77 @@ def write_profile_table(profile_path, csv_path, md_path) -> list[dict]:
         )
     _atomic_text(md_path, "\n".join(lines) + "\n")
     return rows
+
+
+def write_work_precision_table(bench_path, csv_path, md_path, targets=(1e-6, 1e-9)) -> list[dict]:
+    """What an error costs: per work-precision case, method and error target, the
+    cheapest CPU time per period among the tolerances whose error at ``T/2`` is within
+    the target (:func:`filsim.studies.bench.work_precision`'s file), as CSV and Markdown.
+
+    A row per case, method and target: ``cpu_ms`` [ms per period], the tolerance and
+    the steps per period that gave it, and its ratio to the cheapest method of the case
+    (empty where no tolerance of the ladder reached the target). Returns the rows.
+    """
+    ds = read_dataset(bench_path)
+    cases = [str(c) for c in ds["case"].values]
+    methods = [str(m) for m in ds["method"].values]
+    tols = ds["tol"].values
+    rows = []
+    for target in targets:
+        best: dict[tuple[str, str], tuple[float, float, int]] = {}
+        for c in cases:
+            for m in methods:
+                sel = {"case": c, "method": m}
+                err = ds["error_half"].sel(sel).values
+                cpu = ds["cpu_time"].sel(sel).values
+                ok = np.flatnonzero(np.isfinite(err) & (err <= target) & np.isfinite(cpu))
+                if ok.size:
+                    k = ok[np.argmin(cpu[ok])]
+                    steps = int(ds["n_steps"].sel(sel).values[k])
+                    best[c, m] = (1e3 * float(cpu[k]), float(tols[k]), steps)
+        for c in cases:
+            fastest = min((v[0] for (cc, _), v in best.items() if cc == c), default=np.nan)
+            for m in methods:
+                cpu_ms, tol, steps = best.get((c, m), (np.nan, np.nan, -1))
+                rows.append(
+                    {
+                        "case": c,
+                        "method": m,
+                        "error_target": f"{target:g}",
+                        "cpu_ms": f"{cpu_ms:.3g}" if np.isfinite(cpu_ms) else "",
+                        "tol": f"{tol:g}" if np.isfinite(tol) else "",
+                        "steps": str(steps) if steps >= 0 else "",
+                        "ratio_to_fastest": f"{cpu_ms / fastest:.3g}"
+                        if np.isfinite(cpu_ms)
+                        else "",
+                    }
+                )
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    _atomic_text(csv_path, buf.getvalue())
+    lines = [
+        "# What an error costs",
+        "",
+        f"From `{bench_path}`: for each case and method, the cheapest CPU time per period "
+        f"(median of {ds.attrs.get('repeats', '?')} repeats) among the tolerances "
+        f"{', '.join(f'{t:g}' for t in tols)} whose largest bead error at T/2 is within the "
+        "target, with that tolerance; `-`: no tolerance of the ladder reached it.",
+    ]
+    for target in targets:
+        lines += ["", f"Error at T/2 at most {target:g}: ms per period (tolerance)", ""]
+        lines.append("| case | " + " | ".join(methods) + " |")
+        lines.append("| --- |" + " --- |" * len(methods))
+        for c in cases:
+            cells = []
+            for m in methods:
+                r = next(
+                    r
+                    for r in rows
+                    if r["case"] == c and r["method"] == m and r["error_target"] == f"{target:g}"
+                )
+                cells.append(f"{r['cpu_ms']} ({r['tol']})" if r["cpu_ms"] else "-")
+            lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    _atomic_text(md_path, "\n".join(lines) + "\n")
+    return rows

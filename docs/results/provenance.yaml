@@ -1,11 +1,11 @@
 filsim_version: 0.1.0
-git_revision: 480739e2ee1dcf24926153780b01557ce5bb6150
+git_revision: 4089241202bfde168bcdb6ca29aa46102636e96d
 python_version: 3.11.7
 numpy_version: 2.4.6
 numba_version: 0.68.1
 scipy_version: 1.17.1
 xarray_version: 2026.9.0
-created_utc: '2026-12-18T08:36:38+00:00'
+created_utc: '2026-12-18T08:50:36+00:00'
 host: vm
 configfiles:
 - config/config.yaml
@@ -59,6 +59,12 @@ tables:
       the tails and the window''s state beside the paper''s claims'
     source: results/tables/mixing_summary_sigma0.75_mubar1.67e+06.csv
     sha256: 412f98e8a2d6ba1a3d52f4f9dc2a54f1da4d934f89f37e756fcb94f75e5360ff
+    rows: 24
+  work_precision_summary:
+    title: 'What an error costs: the cheapest time per period within an error of 1e-6
+      and 1e-9'
+    source: results/tables/work_precision_summary.csv
+    sha256: 723a2c865ad273ddd1dde6a9aa9e98367ceb98af5e7c1c770e2e24bc2707d54c
     rows: 24
   step_profile:
     title: 'Where an implicit step''s time goes: each kernel alone against one period'

@@ -34,6 +34,21 @@ def _atomic_text(path: str | Path, text: str) -> None:
         raise
 
 
+def _atomic_csv(path, rows, fields, float_format: str | None = None) -> None:
+    """Write ``rows`` (dicts) as CSV with the columns ``fields``, atomically; with
+    ``float_format`` (e.g. ``"{:.3g}"``) every float value is formatted by it."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=fields)
+    writer.writeheader()
+    for row in rows:
+        if float_format is not None:
+            row = {
+                k: (float_format.format(v) if isinstance(v, float) else v) for k, v in row.items()
+            }
+        writer.writerow(row)
+    _atomic_text(path, buf.getvalue())
+
+
 def _range(lo: float, hi: float, fmt: str = "{:.3g}") -> str:
     return fmt.format(lo) if lo == hi else f"{fmt.format(lo)} - {fmt.format(hi)}"
 
@@ -279,12 +294,7 @@ def write_table2_comparison(cycle_files, csv_path, p_max: int) -> list[dict]:
     """Write :func:`table2_comparison` as CSV; returns its rows."""
     rows = table2_comparison(cycle_files, p_max)
     fields = list(rows[0]) if rows else ["mubar", "sigma"]
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=fields)
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in row.items()})
-    _atomic_text(csv_path, buf.getvalue())
+    _atomic_csv(csv_path, rows, fields, "{:.3g}")
     return rows
 
 
@@ -537,18 +547,9 @@ ENTRY_FIELDS = (
 def write_table2_entries(cycle_files, csv_path, tex_path, counts_path, p_max: int) -> list[dict]:
     """Write :func:`classify_table2` as CSV and LaTeX, and the class counts as CSV."""
     rows = classify_table2(cycle_files, p_max)
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(ENTRY_FIELDS))
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in row.items()})
-    _atomic_text(csv_path, buf.getvalue())
+    _atomic_csv(csv_path, rows, list(ENTRY_FIELDS), "{:.3g}")
     counts = entry_class_counts(rows)
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=["class", "paper", "new"])
-    writer.writeheader()
-    writer.writerows(counts)
-    _atomic_text(counts_path, buf.getvalue())
+    _atomic_csv(counts_path, counts, ["class", "paper", "new"])
     lines = [
         "% every entry of table II classified; a near return is a closest return below 2e-2,",
         "% the acceptance of the authors' public code (FlexibleFilament), not of the paper's text",
@@ -590,12 +591,7 @@ def write_drag_table(comparison_path, csv_path, tex_path) -> list[dict]:
             )
             row[f"wall_per_period_s_{drag}"] = float(ds["wall_time_per_period"].values[i, j])
         rows.append(row)
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["mubar", "sigma"])
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in row.items()})
-    _atomic_text(csv_path, buf.getvalue())
+    _atomic_csv(csv_path, rows, list(rows[0]) if rows else ["mubar", "sigma"], "{:.4g}")
     n_beads = ds.attrs.get("spec.n_beads", "")
     lines = [
         f"% phases with local and Rotne-Prager drag, N = {n_beads}",
@@ -669,11 +665,7 @@ def write_profile_table(profile_path, csv_path, md_path) -> list[dict]:
             "share": "1.00",
         }
     )
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
-    writer.writeheader()
-    writer.writerows(rows)
-    _atomic_text(csv_path, buf.getvalue())
+    _atomic_csv(csv_path, rows, list(rows[0]))
     a = ds.attrs
     lines = [
         "# Where a step's time goes",
@@ -742,11 +734,7 @@ def write_work_precision_table(bench_path, csv_path, md_path, targets=(1e-6, 1e-
                         else "",
                     }
                 )
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
-    writer.writeheader()
-    writer.writerows(rows)
-    _atomic_text(csv_path, buf.getvalue())
+    _atomic_csv(csv_path, rows, list(rows[0]))
     lines = [
         "# What an error costs",
         "",

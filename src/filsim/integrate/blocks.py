@@ -83,18 +83,11 @@ def _block_lu_planar(blocks, n_beads):
     # 2x2 blocks written out in scalars: the loop-carried chain (the pivot's inverse,
     # the multipliers, the next pivot's update) is then straight-line code
     for k in range(n_beads):
-        a = blocks[k, 2, 0, 0]
-        b = blocks[k, 2, 0, 1]
-        c = blocks[k, 2, 1, 0]
-        d = blocks[k, 2, 1, 1]
-        det = a * d - b * c
-        if not _mag(det) > PIVOT_FLOOR * ((_mag(a) + _mag(b)) * (_mag(c) + _mag(d))):
+        singular, p00, p01, p10, p11 = planar_inverse(
+            blocks[k, 2, 0, 0], blocks[k, 2, 0, 1], blocks[k, 2, 1, 0], blocks[k, 2, 1, 1]
+        )
+        if singular:
             return k + 1
-        inv = 1.0 / det
-        p00 = d * inv
-        p01 = -b * inv
-        p10 = -c * inv
-        p11 = a * inv
         blocks[k, 2, 0, 0] = p00
         blocks[k, 2, 0, 1] = p01
         blocks[k, 2, 1, 0] = p10
@@ -140,6 +133,19 @@ def _block_lu_planar(blocks, n_beads):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def planar_inverse(a, b, c, d):
+    """``(singular, i00, i01, i10, i11)``: the inverse of the 2x2 block ``[[a, b], [c, d]]``
+    by its adjugate, or ``singular`` when its determinant is below PIVOT_FLOOR times the
+    product of its rows' 1-norms (the inverse is then zero)."""
+    det = a * d - b * c
+    if not _mag(det) > PIVOT_FLOOR * ((_mag(a) + _mag(b)) * (_mag(c) + _mag(d))):
+        zero = 0.0 * a
+        return True, zero, zero, zero, zero
+    inv = 1.0 / det
+    return False, d * inv, -b * inv, -c * inv, a * inv
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _mag(x):
     """``|Re x| + |Im x|``: a magnitude within sqrt(2) of ``|x|``, without a square root."""
     return abs(x.real) + abs(x.imag)
@@ -150,16 +156,13 @@ def _invert_in_place(m, dim):
     """Invert the (dim, dim) block ``m`` (dim 2 or 3) by its adjugate; return False when
     the determinant is below PIVOT_FLOOR times the product of the rows' 1-norms."""
     if dim == 2:
-        a, b, c, d = m[0, 0], m[0, 1], m[1, 0], m[1, 1]
-        det = a * d - b * c
-        scale = (_mag(a) + _mag(b)) * (_mag(c) + _mag(d))
-        if not _mag(det) > PIVOT_FLOOR * scale:
+        singular, i00, i01, i10, i11 = planar_inverse(m[0, 0], m[0, 1], m[1, 0], m[1, 1])
+        if singular:
             return False
-        inv = 1.0 / det
-        m[0, 0] = d * inv
-        m[0, 1] = -b * inv
-        m[1, 0] = -c * inv
-        m[1, 1] = a * inv
+        m[0, 0] = i00
+        m[0, 1] = i01
+        m[1, 0] = i10
+        m[1, 1] = i11
         return True
     c00 = m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1]
     c01 = m[1, 2] * m[2, 0] - m[1, 0] * m[2, 2]

@@ -35,7 +35,7 @@ from ..model.rhs import (
 )
 from ._common import C_JAC, C_LU, C_SOLVE
 from .banded import PIVOT_THRESHOLD, any_interchange, band_lu, band_solve_known, iteration_matrix
-from .blocks import PIVOT_FLOOR, _mag, block_lu, block_solve, newton_blocks
+from .blocks import block_lu, block_solve, newton_blocks, planar_inverse
 
 FACTOR_FAILED = 0
 FACTOR_BLOCKS = 1
@@ -297,14 +297,9 @@ def planar_newton_lu(t, positions, tension_positions, fparams, iparams, diag, bl
     b00, b01, b10, b11 = _bead_block(dd, oo, 1, 2, diag, gdot)
     c00, c01, c10, c11 = _bead_block(dd, oo, 1, 3, diag, gdot)
     for k in range(n_beads):
-        det = p00 * p11 - p01 * p10
-        if not _mag(det) > PIVOT_FLOOR * ((_mag(p00) + _mag(p01)) * (_mag(p10) + _mag(p11))):
+        singular, q00, q01, q10, q11 = planar_inverse(p00, p01, p10, p11)
+        if singular:
             return k + 1
-        inv = 1.0 / det
-        q00 = p11 * inv
-        q01 = -p01 * inv
-        q10 = -p10 * inv
-        q11 = p00 * inv
         w00, w01, w10, w11 = _bead_block(dd, oo, k, 4, diag, gdot)
         _store(blocks, k, 2, q00, q01, q10, q11)
         _store(blocks, k, 3, u00, u01, u10, u11)

@@ -117,9 +117,9 @@ def planar_bond_hessian(positions, tension_positions, fparams):
     """The bond Hessian of a planar filament (times -mu0), by blocks: ``(dd, oo)``.
 
     ``dd[:, i + 1]`` is bond ``i``'s own block and ``oo[:, j + 1]`` the
-    coupling of bonds ``j - 1`` and ``j`` (joint ``j``), each by component
-    (xx, xy, yx, yy; ``dd``'s yx row is not filled: the block is symmetric,
-    read its xy row), zero around the ends. The springs' tension comes from
+    coupling of bonds ``j - 1`` and ``j`` (joint ``j``), by component: ``oo``
+    (xx, xy, yx, yy), ``dd`` (xx, xy, yy: the block is symmetric), zero around
+    the ends. The springs' tension comes from
     ``tension_positions``, everything else from ``positions``
     (:func:`planar_newton_blocks`).
 
@@ -156,10 +156,9 @@ def planar_bond_hessian(positions, tension_positions, fparams):
     # per joint j (1 .. n_bonds - 1), between bond j - 1 (u, normal m) and bond j (v,
     # normal w): its terms in the blocks of bond j - 1 (t11) and bond j (t22), and the
     # coupling O of the two bonds; stored (xx, xy, yx, yy) by component, zero around the
-    # ends. The bond Hessian's blocks are symmetric: t11, t22 and D fill rows 0, 1 and 3
-    # (xx, xy, yy; row 2 would repeat row 1).
-    t11 = np.zeros((4, n_bonds + 1))
-    t22 = np.zeros((4, n_bonds + 1))
+    # ends. The bond Hessian's own blocks are symmetric: t11, t22 and dd hold xx, xy, yy.
+    t11 = np.zeros((3, n_bonds + 1))
+    t22 = np.zeros((3, n_bonds + 1))
     oo = np.zeros((4, n_bonds + 3))
     for j in range(1, n_bonds):
         u0 = ux[j - 1]
@@ -179,17 +178,17 @@ def planar_bond_hessian(positions, tension_positions, fparams):
         # c11 [dot m m^T + s_uv (u m^T + m u^T)], c22 likewise
         t11[0, j] = c11 * (dot * m0 * m0 + 2.0 * s_uv * u0 * m0)
         t11[1, j] = c11 * (dot * m0 * m1 + s_uv * (u0 * m1 + m0 * u1))
-        t11[3, j] = c11 * (dot * m1 * m1 + 2.0 * s_uv * u1 * m1)
+        t11[2, j] = c11 * (dot * m1 * m1 + 2.0 * s_uv * u1 * m1)
         t22[0, j] = c22 * (dot * w0 * w0 + 2.0 * s_vu * v0 * w0)
         t22[1, j] = c22 * (dot * w0 * w1 + s_vu * (v0 * w1 + w0 * v1))
-        t22[3, j] = c22 * (dot * w1 * w1 + 2.0 * s_vu * v1 * w1)
+        t22[2, j] = c22 * (dot * w1 * w1 + 2.0 * s_vu * v1 * w1)
         oo[0, j + 1] = c12 * m0 * w0
         oo[1, j + 1] = c12 * m0 * w1
         oo[2, j + 1] = c12 * m1 * w0
         oo[3, j + 1] = c12 * m1 * w1
     # the bond Hessian (times -mu0) D of bond i, at dd[:, i + 1]: its spring
     # -ks [ratio u u^T + (1 - ratio) I], then joint i's term, then joint i + 1's
-    dd = np.zeros((4, n_bonds + 2))
+    dd = np.zeros((3, n_bonds + 2))
     for i in range(n_bonds):
         a = sa[i]
         b = sb[i]
@@ -199,14 +198,14 @@ def planar_bond_hessian(positions, tension_positions, fparams):
         if i >= 1:
             d0 += t22[0, i]
             d1 += t22[1, i]
-            d3 += t22[3, i]
+            d3 += t22[2, i]
         if i + 1 <= n_bonds - 1:
             d0 += t11[0, i + 1]
             d1 += t11[1, i + 1]
-            d3 += t11[3, i + 1]
+            d3 += t11[2, i + 1]
         dd[0, i + 1] = d0
         dd[1, i + 1] = d1
-        dd[3, i + 1] = d3
+        dd[2, i + 1] = d3
     return dd, oo
 
 
@@ -245,21 +244,21 @@ def _bead_block(dd, oo, p, j, diag, gdot):
             -(oo[0, p] - dd[0, p] + oo[0, p + 1]),
             -(oo[2, p] - dd[1, p] + oo[2, p + 1]),
             -(oo[1, p] - dd[1, p] + oo[1, p + 1]),
-            -(oo[3, p] - dd[3, p] + oo[3, p + 1]),
+            -(oo[3, p] - dd[2, p] + oo[3, p + 1]),
         )
     if j == 2:
         return (
             -(dd[0, p] + dd[0, p + 1] - oo[0, p + 1] - oo[0, p + 1]) + diag,
             -(dd[1, p] + dd[1, p + 1] - oo[1, p + 1] - oo[2, p + 1]) - gdot,
             -(dd[1, p] + dd[1, p + 1] - oo[2, p + 1] - oo[1, p + 1]),
-            -(dd[3, p] + dd[3, p + 1] - oo[3, p + 1] - oo[3, p + 1]) + diag,
+            -(dd[2, p] + dd[2, p + 1] - oo[3, p + 1] - oo[3, p + 1]) + diag,
         )
     if j == 3:
         return (
             -(oo[0, p + 1] - dd[0, p + 1] + oo[0, p + 2]),
             -(oo[1, p + 1] - dd[1, p + 1] + oo[1, p + 2]),
             -(oo[2, p + 1] - dd[1, p + 1] + oo[2, p + 2]),
-            -(oo[3, p + 1] - dd[3, p + 1] + oo[3, p + 2]),
+            -(oo[3, p + 1] - dd[2, p + 1] + oo[3, p + 2]),
         )
     return oo[0, p + 2], oo[1, p + 2], oo[2, p + 2], oo[3, p + 2]
 

@@ -206,9 +206,13 @@ tracers:
 cycles:
   search:
     transient: 200        # period ends dropped before looking for near-recurrences
-    p_max: 3              # longest period searched (the paper lists up to 132; cost grows with p)
+    p_max: 12             # longest period searched (the paper lists up to 132; 98 of its 144
+                          # entries have period <= 12)
     threshold: 0.5        # recurrence distance |z_{n+p} - z_n| accepted as a seed (z: angles, l/a)
-    max_per_period: 1     # seeds tried per period
+    seed_return: 0.1      # ... and the shape's own return |k_{n+p} - k_n| / |k_n|, the closest
+                          # returns' norm (the confirmed orbits' seeds returned within 3.2e-2);
+                          # in the chaotic cells it leaves the few seeds that are near returns
+    max_per_period: 3     # seeds tried per period (the closest three)
     divisor_margin: 3.0   # skip a period-p seed that is within 3x as close to recurring after a
                           # divisor of p (it would converge to that shorter orbit again)
     max_iter: 15          # Newton-Krylov-hookstep iterations per seed
@@ -216,13 +220,21 @@ cycles:
     rtol: 1.0e-10         # integrator tolerance of the map (rtol = atol), tighter than the runs'
     jvp: tangent          # Jacobian-vector products: tangent (exact derivative of the discrete
                           # map) or fd (finite differences); docs/orbits.md, "The search"
+    map_integrator: ndf   # the NDF with frozen steps: residuals, products and multipliers
+                          # (docs/orbits.md, "The search"); rodas4's map costs about 9x more
+    floquet_rtol: 1.0e-12 # the multipliers from a tighter map of their own
+    fallback_iter: 4      # a frozen-map stage that stalls below 1e-4 goes on for 4 iterations
+                          # on rodas4's map (its own products at 1e-8)
     floquet: 6            # leading Floquet multipliers per orbit
     floquet_tol: 1.0e-6   # their relative accuracy (ARPACK; each product integrates the orbit)
+    near_miss_floquet: 3  # leading multipliers at the best failed iterate of each period that
+                          # did not converge (residual below 2e-2): a near return's evidence
     first_iter: 8         # iterations with shooting points at period ends only, before the
                           # points inside the period
     stall_iter: 3         # give up a stage whose residual fell less than 2x in 3 iterations
-    relax_periods: 5      # a period-end stage that ends below 1e-3 is retried with each trial
-                          # point mapped 5 times around the orbit
+    relax_periods: 0      # the relaxed retry (docs/orbits.md, "Optional stages") is off: on the
+                          # frozen map it collapses its trust region at once, on rodas4's it
+                          # took 100 s per seed and converged none of 3 stalls tried
     # Two further stages, off here (docs/orbits.md, "Optional stages"); switching them
     # on reruns the cycle stage:
     # polish_iter: 2      # a period-end stage that ends within 100x of tol gets 2 iterations
@@ -235,28 +247,8 @@ cycles:
                           # segment amplifies perturbations and the integrator's error
     coarse_rtol: 1.0e-8   # map tolerance while |F|/|X| > coarse_tol
     coarse_tol: 1.0e-3
-    jvp_rtol: 1.0e-8      # map tolerance of the Newton steps' Jacobian-vector products (the
-                          # residual and the Floquet multipliers use rtol)
-    # The frozen-step NDF map (docs/orbits.md, "The search") runs this whole
-    # stage in 44 min of CPU instead of about 6.4 h, but confirms period 1 at 19 of the
-    # paper's 47 cells where rodas4's map confirms 23 (its Newton stalls at 5e-7 to 1e-4 on
-    # four buckled near returns): to use it, switch on the two lines below (and leave
-    # out jvp_rtol: with the NDF's 1e-8 products Newton converged linearly)
-    # map_integrator: ndf
-    # floquet_rtol: 1.0e-12
-  points:                 # searches that go further than `search` at single grid points
-    - sigma: 1.0          # the paper's fig.-3 point (period 3 claimed there): periods up
-      mubar: 1.67e+6      # to 6 with two seeds each
-      search: {p_max: 6, max_per_period: 2}
-    # periods up to 6 where the paper lists 4, 5 or 6 (one seed each)
-    - {sigma: 0.75, mubar: 9.57e+4, search: {p_max: 6}}
-    - {sigma: 1.0, mubar: 9.57e+4, search: {p_max: 6}}
-    - {sigma: 0.75, mubar: 1.67e+5, search: {p_max: 6}}
-    - {sigma: 1.0, mubar: 2.23e+5, search: {p_max: 6}}
-    - {sigma: 0.75, mubar: 3.35e+5, search: {p_max: 6}}
-    - {sigma: 1.0, mubar: 4.47e+5, search: {p_max: 6}}
-    - {sigma: 0.75, mubar: 6.70e+5, search: {p_max: 6}}
-    - {sigma: 1.0, mubar: 9.57e+5, search: {p_max: 6}}
+  points: []              # searches that go further than `search` at single grid points, e.g.
+                          # - {sigma: 1.0, mubar: 1.67e+6, search: {p_max: 16}}
   orbit_point:            # fig. 3A-B: the grid point whose orbit is drawn (period 3 if one
     sigma: 0.75           # converged there). The paper's is sigma 1, mubar 1.67e6; why this
     mubar: 3.35e+5        # one: docs/orbits.md, "Period three"

@@ -937,6 +937,36 @@ def test_recurrence_seeds_skip_recurrences_of_a_divisor():
     assert [s for s in kept if s.period == 1] == [s for s in plain if s.period == 1]
 
 
+def test_recurrence_seeds_accept_before_the_closest_are_taken():
+    """``accept`` filters the seeds before ``max_per_period`` keeps the closest: with
+    the two closest refused, the third-closest is the one kept."""
+    n = np.arange(40)
+    states = (0.1 * np.cos(0.9 * n) * (1.0 + 0.01 * n))[:, None]  # recurs near p = 7
+    everyone = recurrence_seeds(states, 7, threshold=1.0)
+    sevens = [s for s in everyone if s.period == 7]
+    assert len(sevens) >= 3
+    refused = {sevens[0].index, sevens[1].index}
+    kept = recurrence_seeds(
+        states, 7, threshold=1.0, max_per_period=1, accept=lambda s: s.index not in refused
+    )
+    assert [s for s in kept if s.period == 7] == [sevens[2]]
+    assert recurrence_seeds(states, 7, threshold=1.0, accept=lambda s: False) == []
+
+
+def test_shape_return_test_keeps_the_seeds_whose_shape_returns():
+    """``seed_return``'s test: |k_{n+p} - k_n| / |k_n| below the limit, in the
+    curvature's norm; no limit, no test."""
+    from filsim.orbits.run_files import _shape_return_test
+    from filsim.orbits.search import Seed
+
+    shapes = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 0.03], [1.0, 0.0]])
+    accept = _shape_return_test(shapes, 0.05)
+    assert accept(Seed(2, 0, 0.0)) and not accept(Seed(1, 0, 0.0))  # 0.03 < 0.05 < 1.41
+    assert not _shape_return_test(shapes, 0.02)(Seed(2, 0, 0.0))
+    assert accept(Seed(3, 0, 0.0))
+    assert _shape_return_test(shapes, None) is None
+
+
 def test_find_cycles_with_points_inside_the_period(straight_map, rng):
     """With 4 map steps per period the search first shoots at period ends (the
     straight fixed point converges there), and with first_iter = 0 it goes straight to

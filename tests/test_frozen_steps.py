@@ -205,6 +205,9 @@ def test_search_on_the_frozen_ndf_map(tmp_path):
     np.testing.assert_allclose(ds["floquet_real"].values[0], found[None], rtol=1e-5)
     with pytest.raises(ValueError, match="map_integrator"):
         cycles_run_to_file(run, {**params, "map_integrator": "rodas4"}, tmp_path / "x.nc")
+    # rodas4's map as the fallback: it takes the frozen NDF's map
+    with pytest.raises(ValueError, match="fallback_iter"):
+        cycles_run_to_file(run, {**params, "fallback_iter": 2}, tmp_path / "x.nc")
     with pytest.raises(ValueError, match="jvp_integrator"):
         cycles_run_to_file(
             run, {**params, "map_integrator": "ndf", "jvp_integrator": "ndf"}, tmp_path / "x.nc"

@@ -102,3 +102,99 @@ def test_refine_gate_decides_whether_the_period_end_iterate_is_handed_on():
     assert not any("Newton-Picard" in line for line in closed_log)
     assert "Newton-Picard" not in closed[0].message
     assert any("2 shooting points per period next" in line for line in closed_log)
+
+
+def _rough_half_map(smooth: IteratedMap, floor: float) -> IteratedMap:
+    """``smooth`` plus a deterministic value in [floor, 2 floor] that jumps with every
+    digit of ``x`` beyond the 9th: a map that no Newton iteration converges below about
+    ``floor``, as a frozen map's re-anchored solves stall, with ``smooth``'s derivative."""
+
+    def rough(x):
+        jitter = np.modf(np.abs(np.sin(np.asarray(x) * 1e9)) * 43758.5453)[0]
+        return smooth.func(x) + floor * (1.0 + jitter)
+
+    return IteratedMap(rough, smooth.derivative)
+
+
+def test_fallback_stage_converges_where_the_search_map_stalls():
+    """A period-end stage that stalls below fallback_below on a rough map (the smooth
+    map plus a jump of 1e-6) is continued on the fallback map (the smooth one), which
+    converges; the result says so. Without the fallback, or under a gate below the
+    stall, the seed fails."""
+    smooth = IteratedMap(
+        lambda x: 1.0 + 0.5 * (x - 1.0) + 0.4 * (x - 1.0) ** 2,
+        lambda x, v: (0.5 + 0.8 * (x - 1.0)) * v,
+    )
+    fallback = _HalfPeriodMap(smooth)
+    states = np.array([[1.0 + 2e-3], [1.0 + 2e-3]])
+    options = dict(max_per_period=1, tol=1e-10, floquet=0, first_iter=6, max_iter=8)
+
+    def search(floor, **extra):
+        lines = []
+        results, _ = find_cycles(
+            _HalfPeriodMap(_rough_half_map(smooth, floor)), states, 1, 1.0, **options,
+            progress=lines.append, **extra,
+        )  # fmt: skip
+        return results[0], lines
+
+    alone, _ = search(1e-6)
+    assert not alone.success and 1e-8 < alone.residual_norm < 1e-4
+    helped, lines = search(1e-6, fallback_map=fallback, fallback_iter=4)
+    assert helped.success and helped.residual_norm <= 1e-10
+    assert helped.message.startswith("on the fallback map")
+    assert any("4 iterations on the fallback map" in line for line in lines)
+    assert helped.n_iter > alone.n_iter - 8  # the period-end stage's work is carried
+    np.testing.assert_allclose(helped.orbit[0], [1.0], atol=1e-10)
+    # the gate: a stall at 1e-6 is not handed on under a gate of 1e-8
+    gated, lines = search(1e-6, fallback_map=fallback, fallback_iter=4,
+                          gates=StageGates(fallback_below=1e-8))  # fmt: skip
+    assert not gated.success and not any("fallback" in line for line in lines)
+    # no fallback map: no fallback stage, whatever fallback_iter says
+    assert "fallback" not in [st.name for st in search_stages(2, tol=1e-9)]
+    assert "fallback" in [st.name for st in search_stages(2, tol=1e-9, fallback_iter=2)]
+
+
+def test_near_miss_multipliers_show_a_folds_ghost():
+    """x' = x + c + (x - 1)^2 has no fixed point for c > 0, and |F| is least, c, at
+    x = 1, where the multiplier is 1: the ghost of the fold at c = 0. Newton fails
+    there, and the best failed iterate's multiplier comes out within 2 sqrt(c) of 1,
+    where its residual is below near_miss_below; above it, none is computed."""
+
+    def ghost(c):
+        return IteratedMap(
+            lambda x: x + c + (x - 1.0) ** 2, lambda x, v: (1.0 + 2.0 * (x - 1.0)) * v
+        )
+
+    states = np.array([[1.05], [1.05 + 1e-4]])
+    for c, computed in ((1e-3, True), (5e-2, False)):
+        lines = []
+        results, unique = find_cycles(
+            ghost(c), states, 1, 1.0, max_per_period=1, tol=1e-10, floquet=1, max_iter=20,
+            near_miss_floquet=1, progress=lines.append,
+        )  # fmt: skip
+        assert not unique and not results[0].success
+        assert results[0].residual_norm >= c / 1.1  # |F| >= c, |X| near 1
+        if computed:
+            (mult,) = results[0].floquet
+            assert abs(mult - 1.0) <= 2.0 * math.sqrt(c) + 1e-12
+            assert "multipliers at this iterate" in results[0].message
+            assert any("leading multipliers" in line for line in lines)
+        else:
+            assert results[0].floquet.size == 0
+
+
+def test_orbits_of_the_search_map_and_its_fallback_are_one_within_the_maps_difference():
+    """Two period-1 orbits 5e-4 apart are two orbits of one map, and one orbit when one
+    was converged on the fallback map (each map's orbit is off the flow's by its own
+    integration error); 1e-2 apart they stay two."""
+    from filsim.orbits.search import ACROSS_MAPS_TOL, deduplicate
+
+    def orbit(x, on_fallback=False):
+        z = np.array([x, 1.0])
+        return CycleResult(z, 1, 1e-11, 3, np.empty(0, np.complex128), True, "", solved_period=1,
+                           orbit=z[None], on_fallback=on_fallback)  # fmt: skip
+
+    assert 5e-4 < ACROSS_MAPS_TOL < 1e-2
+    assert len(deduplicate([orbit(1.0), orbit(1.0005)])) == 2
+    assert len(deduplicate([orbit(1.0), orbit(1.0005, on_fallback=True)])) == 1
+    assert len(deduplicate([orbit(1.0), orbit(1.01, on_fallback=True)])) == 2

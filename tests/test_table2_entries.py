@@ -71,7 +71,9 @@ def files(tmp_path):
     assert onto_fixed.success and onto_fixed.period == 1 and onto_fixed.solved_period == 2
     assert not failed4.success
     # (1.67e6, 1): the paper lists 1 2 3 4 5 7 9 22 44; searched up to 5
-    a = write(tmp_path, "a", [fixed, three, onto_fixed, failed4], 1.67e6, 1.0, 5,
+    # the search's multipliers at the failed period-4 iterate (near_miss_floquet)
+    near4 = dataclasses.replace(failed4, floquet=np.array([1.004, 0.25], np.complex128))
+    a = write(tmp_path, "a", [fixed, three, onto_fixed, near4], 1.67e6, 1.0, 5,
               returns=[0.4, 0.3, 0.0, 1.2e-2, 0.3])  # fmt: skip
     # (3.35e4, 1): the paper lists 1; a 3-cycle it does not list, and a period-1
     # solve that met only 1e-7 (no closest returns recorded)
@@ -102,6 +104,8 @@ def test_every_entry_gets_one_class_with_its_evidence(files):
     assert cell[4]["class"] == NEAR_RETURN
     assert cell[4]["closest_return"] == pytest.approx(1.2e-2)
     assert cell[4]["best_failed_residual"] > 1e-9 and cell[4]["attempts"] == 1
+    assert cell[4]["multipliers"] == "1.004 0.25"
+    assert "multipliers there 1.004 0.25" in cell[4]["evidence"]
     assert cell[5]["class"] == NO_NEAR_RETURN and "no seed solved" in cell[5]["evidence"]
     for p in (7, 9, 22, 44):
         assert cell[p]["class"] == NOT_SEARCHED and "p_max 5" in cell[p]["evidence"]

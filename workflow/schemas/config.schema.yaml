@@ -49,6 +49,26 @@ $defs:
           map tolerance of the Floquet multipliers' products (rtol = atol); null - rtol
         type: [number, "null"]
         exclusiveMinimum: 0
+      fallback_iter:
+        description: >
+          with map_integrator ndf, iterations on rodas4's map (the NDF's products) for a
+          seed whose frozen-map period-end stage ends below 1e-4; null - none
+        type: [integer, "null"]
+        minimum: 1
+      seed_return:
+        description: >
+          solve only the seeds whose shape returns within this relative distance after
+          their period (|kappa_{n+p} - kappa_n| / |kappa_n|, the closest returns' norm);
+          null - every seed
+        type: [number, "null"]
+        exclusiveMinimum: 0
+      near_miss_floquet:
+        description: >
+          leading Floquet multipliers at the best failed iterate of each period that did
+          not converge, where its residual is below 2e-2 (the evidence of a near
+          return); null - none
+        type: [integer, "null"]
+        minimum: 1
 type: object
 additionalProperties: false
 properties:
@@ -344,7 +364,8 @@ properties:
           divisor_margin: {default: 0.0}
           first_iter: {default: 5}
           # polish_iter, picard_iter, picard_basis, extend_periods, periods,
-          # jvp_integrator, map_integrator and floquet_rtol have no default: left out they are off, and the
+          # jvp_integrator, map_integrator, floquet_rtol, fallback_iter, seed_return and
+          # near_miss_floquet have no default: left out they are off, and the
           # params of searches made
           # before they existed stay unchanged (so those are not rerun)
       points:

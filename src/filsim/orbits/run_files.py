@@ -52,6 +52,9 @@ SEARCH_DEFAULTS: dict[str, Any] = {
     "jvp_integrator": None,
     "map_integrator": None,
     "floquet_rtol": None,
+    "fallback_iter": None,
+    "seed_return": None,
+    "near_miss_floquet": None,
 }
 OPTIONAL_SEARCH_KEYS = (
     "polish_iter",
@@ -62,6 +65,9 @@ OPTIONAL_SEARCH_KEYS = (
     "jvp_integrator",
     "map_integrator",
     "floquet_rtol",
+    "fallback_iter",
+    "seed_return",
+    "near_miss_floquet",
 )
 
 
@@ -100,6 +106,45 @@ def _search_map(scene, params) -> ShapeMap:
     return ShapeMap(scene, jvp_method=params["jvp"], steps_per_period=steps)
 
 
+def _fallback_map(fmap: ShapeMap, params) -> ShapeMap | None:
+    """rodas4's map at the search's ``rtol`` for the ``fallback`` stage of a search on
+    the frozen-step NDF (``fallback_iter`` > 0), or None. Its residuals are smooth to
+    below the search's ``tol`` without anchors, so it converges where the frozen map's
+    re-anchored solves stall; its Newton steps take rodas4's own products at
+    :data:`FALLBACK_JVP_RTOL`."""
+    if not params["fallback_iter"]:
+        return None
+    if not fmap.frozen_steps:
+        raise ValueError(
+            "`fallback_iter` needs `map_integrator: ndf` (the fallback is rodas4's map)"
+        )
+    scene = fmap.scene.replace({"integrator.method": "rodas4"})
+    return ShapeMap(scene, jvp_method="tangent", steps_per_period=fmap.steps_per_period)
+
+
+# map tolerance of the fallback stage's products: rodas4's own tangent, at the
+# tolerance of the products in the rodas4 search (`jvp_rtol` 1e-8)
+FALLBACK_JVP_RTOL = 1e-8
+
+
+def _shape_return_test(shapes: np.ndarray, limit):
+    """``accept`` of :func:`~filsim.orbits.search.recurrence_seeds` for ``seed_return``:
+    a seed ``(p, n)`` is kept when ``|k_{n+p} - k_n| / |k_n| < limit``, with ``k`` the
+    curvature at the joints of ``shapes`` (M, joints), the norm of the closest returns and
+    of the paper's residual. None for no limit. Where the trajectory is chaotic, the
+    seeds in the map's unknowns are plenty at every period and nearly all fail; this
+    keeps those that are near returns of the shape itself."""
+    if limit is None:
+        return None
+    limit = float(limit)
+
+    def accept(seed) -> bool:
+        here, later = shapes[seed.index], shapes[seed.index + seed.period]
+        return float(np.linalg.norm(later - here)) < limit * float(np.linalg.norm(here))
+
+    return accept
+
+
 def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str | Path) -> None:
     """Search one run's stroboscopic trajectory for periodic orbits and write every attempt.
 
@@ -127,7 +172,13 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     seeds of these periods; absent: all up to ``p_max``), ``map_integrator``
     (``ndf``: the search's map is the NDF with frozen steps, :func:`_search_map`;
     absent: rodas4's), ``floquet_rtol`` (the map tolerance of the Floquet
-    multipliers' products; absent: ``rtol``).
+    multipliers' products; absent: ``rtol``), ``fallback_iter`` (with
+    ``map_integrator: ndf``: iterations on rodas4's map, :func:`_fallback_map`,
+    for a seed whose frozen-map stage ends below 1e-4; absent: none), ``seed_return``
+    (solve only the seeds whose shape returns within this relative distance after their
+    period, in the paper's norm, :func:`_shape_return_test`; absent: every seed),
+    ``near_miss_floquet`` (leading multipliers at the best failed iterate of each period
+    that did not converge, below a residual of 2e-2; absent: none).
     """
     unknown = sorted(set(params) - set(SEARCH_DEFAULTS))
     if unknown:
@@ -146,6 +197,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     positions = extended_positions(run, extend)
     positions = positions[int(params["transient"]) :]
     states = fmap.states(positions)
+    fallback = _fallback_map(fmap, params)
     results, unique = find_cycles(
         fmap,
         states,
@@ -171,6 +223,11 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         picard_basis=int(params["picard_basis"]),
         polish_iter=int(params["polish_iter"]),
         periods=params["periods"],
+        fallback_map=fallback,
+        fallback_iter=int(params["fallback_iter"] or 0),
+        fallback_jvp_map=fallback.with_rtol(FALLBACK_JVP_RTOL) if fallback else None,
+        accept_seed=_shape_return_test(fmap.curvature(states), params["seed_return"]),
+        near_miss_floquet=int(params["near_miss_floquet"] or 0),
     )
     attrs = scene_attrs(scene)
     given = {k: v for k, v in params.items() if k not in OPTIONAL_SEARCH_KEYS or v is not None}

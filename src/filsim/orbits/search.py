@@ -9,6 +9,7 @@ trajectory; :func:`find_cycles` runs the whole search and
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -23,6 +24,7 @@ from .shooting import (
     CycleResult,
     _failed,
     _steps_per_period,
+    floquet_multipliers,
     periodic_orbit,
     segment_lengths,
     segment_starts,
@@ -56,19 +58,32 @@ def same_orbit(a, b, tol: float = 1e-6, difference=None, shifts=()) -> bool:
     return False
 
 
+# relative distance within which two orbits converged on different maps (the
+# search's and its fallback, :func:`find_cycles`) are one orbit: each map's orbit
+# differs from the flow's by its integration error, amplified by 1/|1 - lambda|
+# (the period-3 orbit at sigma 0.75, mubar 3.35e5: 2.5e-4 between rodas4 and the NDF)
+ACROSS_MAPS_TOL = 1e-3
+
+
+def _dedupe_tol(a: CycleResult, b: CycleResult, tol: float) -> float:
+    return tol if a.on_fallback == b.on_fallback else max(tol, ACROSS_MAPS_TOL)
+
+
 def deduplicate(results, tol: float = 1e-6, difference=None, shifts=()) -> list[CycleResult]:
     """The successful results with distinct orbits (:func:`same_orbit`), first kept.
 
     Orbits are compared with their minimal periods, so a period-3 found as
     period 6 and the same orbit found from another seed or starting point
-    count once.
+    count once; two orbits converged on different maps (``on_fallback``) are
+    compared within :data:`ACROSS_MAPS_TOL` instead of ``tol``.
     """
     unique: list[CycleResult] = []
     for res in results:
         if not res.success:
             continue
         if not any(
-            u.period == res.period and same_orbit(u.orbit, res.orbit, tol, difference, shifts)
+            u.period == res.period
+            and same_orbit(u.orbit, res.orbit, _dedupe_tol(u, res, tol), difference, shifts)
             for u in unique
         ):
             unique.append(res)
@@ -91,6 +106,7 @@ def recurrence_seeds(
     difference=None,
     max_per_period: int | None = None,
     divisor_margin: float = 0.0,
+    accept: Callable[[Seed], bool] | None = None,
 ) -> list[Seed]:
     """Near recurrences of a trajectory ``states`` (M, n) as seeds for ``p = 1..p_max``.
 
@@ -105,6 +121,10 @@ def recurrence_seeds(
     recurrence of a proper divisor ``q`` of ``p`` too (``|x_{n+q} - x_n| <=
     divisor_margin d_n``): near a period-1 orbit every ``p`` recurs, and such
     seeds converge to that orbit again rather than to a new period-``p`` one.
+
+    ``accept`` (None: all) keeps only the seeds it returns True for, before the
+    ``max_per_period`` closest are taken: a second test of a near return, in
+    another norm than ``difference``'s.
     """
     x = np.atleast_2d(np.asarray(states, dtype=np.float64))
     diff = difference or (lambda u, v: u - v)
@@ -123,7 +143,9 @@ def recurrence_seeds(
             if any(dist[q][i] <= divisor_margin * di for q in divisors):
                 continue
             if di < threshold and di <= left and di <= right:
-                found.append(Seed(p, i, float(di)))
+                seed = Seed(p, i, float(di))
+                if accept is None or accept(seed):
+                    found.append(seed)
         found.sort(key=lambda s: s.distance)
         seeds.extend(found[:max_per_period] if max_per_period else found)
     return seeds
@@ -196,7 +218,7 @@ def _with_work_of(result: CycleResult, before: CycleResult | None) -> CycleResul
 class StageGates:
     """The residuals that decide which stage of a seed's search runs next.
 
-    Both are relative residuals ``|F|/|X|`` of the best period-end iterate so
+    All are relative residuals ``|F|/|X|`` of the best period-end iterate so
     far (:class:`SearchStage`).
 
     polish_below_tol
@@ -209,10 +231,23 @@ class StageGates:
         from the period-end iterate run only below this; above it the iterate
         is no better than the seed, and the inner shooting points start from
         the trajectory again.
+    fallback_below
+        The fallback map's stage (``fallback_iter`` iterations on a second map,
+        rodas4's for the frozen-step NDF) runs only below this: where the
+        search's map stalled beside an orbit (the frozen NDF's re-anchored
+        solves stall at 5e-7 to 1e-4 on some buckled orbits), not where it is
+        still far from one.
+    near_miss_below
+        With ``near_miss_floquet``, the best failed iterate of a period that
+        did not converge gets its leading multipliers when its residual is
+        below this (2e-2, the acceptance of the authors' public code,
+        FlexibleFilament: what that code would have counted as an orbit).
     """
 
     polish_below_tol: float = 100.0
     refine_below: float = 1e-3
+    fallback_below: float = 1e-4
+    near_miss_below: float = 2e-2
 
 
 @dataclass(frozen=True)
@@ -251,6 +286,9 @@ class SearchStage:
         the accurate map throughout.
     relax_periods
         Turns of the map applied to each trial point (:func:`periodic_orbit`).
+    on_fallback
+        Residuals on the solver's ``fallback_map`` instead of the search's map,
+        with the search's map's products as its Jacobian.
     picard_basis
         ``> 0``: Newton–Picard (:func:`newton_picard`) with that many dominant
         directions instead of Newton–Krylov.
@@ -268,6 +306,7 @@ class SearchStage:
     coarse: bool = True
     jacobian_map: bool = True
     relax_periods: int = 0
+    on_fallback: bool = False
     picard_basis: int = 0
 
     def admits(self, best: CycleResult | None) -> bool:
@@ -287,6 +326,8 @@ def search_stages(
     relax_periods: int = 0,
     picard_iter: int = 0,
     picard_basis: int = 6,
+    fallback_iter: int = 0,
+    relax_on_fallback: bool = False,
     gates: StageGates = StageGates(),
 ) -> list[SearchStage]:
     """The stages that :func:`find_cycles` tries on each seed, in order.
@@ -295,7 +336,8 @@ def search_stages(
     best iterate so far is skipped, a converged stage ends the seed's search,
     and so does the first ``final`` stage that runs. ``steps_per_period = s``
     of the map; ``period_ends``: whether it has ``with_steps_per_period``.
-    The other settings are those of :func:`find_cycles`.
+    ``relax_on_fallback``: the relaxed retry runs on the fallback map. The
+    other settings are those of :func:`find_cycles`.
     """
     s = int(steps_per_period)
     if s == 1:
@@ -332,6 +374,23 @@ def search_stages(
                     jacobian_map=False,
                 )
             )
+        if fallback_iter > 0:
+            # a second map for the iterates the first one stalls beside: the frozen
+            # NDF's re-anchored solves stall at 5e-7 to 1e-4 on some buckled orbits
+            # that rodas4's map converges
+            stages.append(
+                SearchStage(
+                    "fallback",
+                    label="period-end shooting on the fallback map",
+                    announce=f"{fallback_iter} iterations on the fallback map from that iterate",
+                    enter_below=gates.fallback_below,
+                    start="iterate_points",
+                    at_period_ends=True,
+                    max_iter=int(fallback_iter),
+                    coarse=False,
+                    on_fallback=True,
+                )
+            )
         if relax_periods > 0:
             # from the seed, not from that iterate: where Newton crawled it can
             # end beside an unstable direction that the relaxation amplifies
@@ -346,6 +405,7 @@ def search_stages(
                     max_iter=int(first_iter),
                     coarse=False,
                     relax_periods=int(relax_periods),
+                    on_fallback=relax_on_fallback,
                 )
             )
         if picard_iter > 0:
@@ -409,11 +469,16 @@ def find_cycles(
     polish_iter: int = 0,
     periods: Sequence[int] | None = None,
     gates: StageGates = StageGates(),
+    fallback_map=None,
+    fallback_iter: int = 0,
+    fallback_jvp_map=None,
+    accept_seed: Callable[[Seed], bool] | None = None,
+    near_miss_floquet: int = 0,
     **solver,
 ) -> tuple[list[CycleResult], list[CycleResult]]:
     """Search a stroboscopic trajectory for periodic orbits.
 
-    Seeds from :func:`recurrence_seeds`; each is solved with
+    Seeds from :func:`recurrence_seeds` (``accept_seed`` its ``accept``); each is solved with
     :func:`periodic_orbit` using ``ceil(p / max_segment)`` shooting points
     taken from the trajectory itself (``states[index + offset_k]``), by the
     stages of :func:`search_stages`, each admitted by a gate of ``gates``
@@ -438,19 +503,28 @@ def find_cycles(
     ``picard_basis`` dominant directions) from the better iterate, for orbits
     the flow attracts in all but a few directions; below the same gate the
     inner points then start from that iterate (``inner_from_iterate``).
-    ``periods`` (None: all up to ``p_max``) solves only the seeds of those
-    periods; the divisor test still sees every shorter one. Returns
-    ``(all_results, unique)``: every attempt (failures included, with their
-    ``seed_index``) and the distinct converged orbits (:func:`deduplicate`,
+    With a ``fallback_map`` and ``fallback_iter > 0``, a period-end stage that ends below
+    ``gates.fallback_below`` is first continued for ``fallback_iter`` iterations with the
+    residuals of ``fallback_map`` (the same flow by another integrator) and the products of
+    ``fallback_jvp_map`` (None: ``fmap``'s) (``fallback``), and the relaxed retry runs on
+    ``fallback_map`` too; an orbit converged there is converged on ``fallback_map``, and its
+    message says so. ``near_miss_floquet > 0``: the best failed iterate of each period that
+    no attempt converged gets that many leading multipliers when its residual is below
+    ``gates.near_miss_below`` (:func:`_near_miss_multipliers`). ``periods`` (None: all up to
+    ``p_max``) solves only the seeds of those periods; the divisor test still sees every
+    shorter one. Returns ``(all_results, unique)``: every attempt (failures included, with
+    their ``seed_index``) and the distinct converged orbits (:func:`deduplicate`,
     identifying symmetric copies when ``identify_symmetric`` and the map has
-    ``symmetry_shifts``), sorted in Sharkovskii's order of their periods.
-    ``progress`` receives one line per seed (before and after its solve) and
-    one per stage after the first.
+    ``symmetry_shifts``), sorted in Sharkovskii's order of their periods. ``progress``
+    receives one line per seed (before and after its solve) and one per stage after the
+    first.
     """
     x = np.atleast_2d(np.asarray(states, dtype=np.float64))
     results = []
     s = _steps_per_period(fmap)
-    seeds = recurrence_seeds(x, p_max, threshold, fmap.difference, max_per_period, divisor_margin)
+    seeds = recurrence_seeds(
+        x, p_max, threshold, fmap.difference, max_per_period, divisor_margin, accept_seed
+    )
     if periods is not None:
         wanted = {int(p) for p in periods}
         seeds = [seed for seed in seeds if seed.period in wanted]
@@ -465,15 +539,18 @@ def find_cycles(
         relax_periods=relax_periods,
         picard_iter=picard_iter,
         picard_basis=picard_basis,
+        fallback_iter=fallback_iter if fallback_map is not None else 0,
+        relax_on_fallback=fallback_map is not None,
         gates=gates,
     )
 
-    def known_floquet(orbit, period):
+    def known_floquet(orbit, period, on_fallback=False):
         for r in results:
+            tol = dedupe_tol if r.on_fallback == on_fallback else max(dedupe_tol, ACROSS_MAPS_TOL)
             if (
                 r.success
                 and r.period == period
-                and same_orbit(r.orbit, orbit, dedupe_tol, fmap.difference, shifts)
+                and same_orbit(r.orbit, orbit, tol, fmap.difference, shifts)
             ):
                 return r.floquet
         return None
@@ -487,9 +564,18 @@ def find_cycles(
         """The stage's map, coarse map and Jacobian map."""
         coarse = solver.get("coarse_map") if stage.coarse else None
         jacobian = solver.get("jvp_map") if stage.jacobian_map else None
+        if stage.on_fallback:
+            # products of the fallback's own flow where given: the search map's
+            # products are the derivative of another discrete map, and near a
+            # multiplier close to 1 that slows Newton to a crawl (frozen NDF products
+            # on rodas4's residual at sigma 0.75, mubar 1.67e6: 1.1e-6 to 1.0e-6 in 4)
+            the_map, coarse = fallback_map, None
+            jacobian = fallback_jvp_map if fallback_jvp_map is not None else fmap
+        else:
+            the_map = fmap
         if stage.at_period_ends:
-            return at_period_ends(fmap), at_period_ends(coarse), at_period_ends(jacobian)
-        return fmap, coarse, jacobian
+            return at_period_ends(the_map), at_period_ends(coarse), at_period_ends(jacobian)
+        return the_map, coarse, jacobian
 
     def newton_stage(stage, x0, seed):
         the_map, coarse, jacobian = maps_of(stage)
@@ -505,7 +591,7 @@ def find_cycles(
             tol=tol,
             floquet=floquet,
             seed_index=seed.index,
-            known_floquet=known_floquet,
+            known_floquet=functools.partial(known_floquet, on_fallback=stage.on_fallback),
             **{**solver, **options},
         )
 
@@ -603,6 +689,10 @@ def find_cycles(
                 res = picard_stage(stage, x0, seed)
             else:
                 res = newton_stage(stage, x0, seed)
+            if stage.on_fallback and res.success:
+                res = dataclasses.replace(
+                    res, message=f"on the fallback map: {res.message}", on_fallback=True
+                )
             if res.success or stage.final:
                 results.append(_with_work_of(res, best))
                 _report(say, results[-1], stage.label)
@@ -617,9 +707,49 @@ def find_cycles(
             # go on from the better of the two iterates, with the work of both
             better, other = (res, best) if res.residual_norm < best.residual_norm else (best, res)
             best = _with_work_of(better, other)
+    if near_miss_floquet > 0:
+        results = _near_miss_multipliers(
+            results, fmap, near_miss_floquet, gates.near_miss_below, say, **solver
+        )
     unique = deduplicate(results, dedupe_tol, fmap.difference, shifts)
     unique.sort(key=lambda r: sharkovskii_key(r.period))
     return results, unique
+
+
+def _near_miss_multipliers(results, fmap, n_eig, below, say, **solver):
+    """``results`` with the ``n_eig`` leading multipliers of ``DP^p`` at the best
+    failed iterate of every period ``p`` that no attempt converged, where that
+    iterate's residual is below ``below``; single shooting from its first point on
+    the period-end map (the ``floquet_map`` where given). They say whether the
+    near miss sits beside a multiplier near 1 (a fold's ghost) or a saddle."""
+    results = list(results)
+    converged = {r.solved_period for r in results if r.success}
+    best: dict[int, int] = {}
+    for k, r in enumerate(results):
+        p = r.solved_period
+        if r.success or p in converged or not r.residual_norm < below:
+            continue
+        if p not in best or r.residual_norm < results[best[p]].residual_norm:
+            best[p] = k
+    the_map = solver.get("floquet_map") or fmap
+    if hasattr(the_map, "with_steps_per_period"):
+        the_map = the_map.with_steps_per_period(1)
+    for p, k in sorted(best.items()):
+        r = results[k]
+        try:
+            mult = floquet_multipliers(
+                the_map, r.z_star[None], [p], n_eig=n_eig, tol=solver.get("floquet_tol", 1e-6),
+                max_restarts=10,
+            )  # fmt: skip
+        except MAP_ERRORS as err:
+            say(f"    period {p}: no multipliers at the best failed iterate ({err})")
+            continue
+        say(f"    period {p}: best failed iterate {r.residual_norm:.3g}, leading multipliers "
+            + ", ".join(f"{abs(m):.4g}" for m in mult[:3]) + " (moduli)")  # fmt: skip
+        results[k] = dataclasses.replace(
+            r, floquet=mult, message=f"{r.message}; multipliers at this iterate"
+        )
+    return results
 
 
 # ==========================================================================
@@ -633,7 +763,7 @@ def cycles_dataset(results: Sequence[CycleResult], attrs: dict | None = None, *,
     Dimensions ``cycle``, ``point`` (orbit point, up to the longest period;
     shorter orbits padded with NaN), ``joint``, ``bond``, ``multiplier``,
     ``component``. Variables: ``period``, ``solved_period``, ``residual``
-    (relative), ``n_iter``, ``success``, ``seed_index``, ``message``,
+    (relative), ``n_iter``, ``success``, ``on_fallback``, ``seed_index``, ``message``,
     ``state(cycle, point, component)`` (the unknowns ``z``) and, for the
     filament layout, ``curvature(cycle, point, joint)`` [1/length],
     ``bond_length(cycle, point, bond)`` [length], ``orientation(cycle,
@@ -671,6 +801,7 @@ def cycles_dataset(results: Sequence[CycleResult], attrs: dict | None = None, *,
         "residual": (("cycle",), np.array([r.residual_norm for r in results], dtype=np.float64)),
         "n_iter": (("cycle",), np.array([r.n_iter for r in results], dtype=np.int32)),
         "success": (("cycle",), np.array([r.success for r in results], dtype=np.int8)),
+        "on_fallback": (("cycle",), np.array([r.on_fallback for r in results], dtype=np.int8)),
         "seed_index": (("cycle",), np.array([r.seed_index for r in results], dtype=np.int32)),
         "message": (("cycle",), np.array([r.message for r in results], dtype=str)),
         "wall_time_s": (("cycle",), np.array([r.wall_time_s for r in results], np.float64)),
@@ -685,6 +816,7 @@ def cycles_dataset(results: Sequence[CycleResult], attrs: dict | None = None, *,
         "residual": ("relative residual |F|/|X| over the shooting points", "1"),
         "n_iter": ("Newton iterations", "1"),
         "success": ("1 if converged", "1"),
+        "on_fallback": ("1 if converged on the search's fallback map (rodas4's)", "1"),
         "seed_index": ("strobe index of the seed, -1 if given", "1"),
         "message": ("solver message", "1"),
         "wall_time_s": ("wall time of the solve", "s"),

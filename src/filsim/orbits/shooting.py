@@ -44,6 +44,8 @@ class CycleResult:
     (empty (0, n) if not converged). shooting_points: (m, n) the unknowns.
     n_residual, n_jvp: map evaluations for residuals and Jacobian products;
     wall_time_s: time of the solve; history: ``|F|`` per iteration.
+    on_fallback: converged on the search's fallback map, not on its own
+    (:func:`~filsim.orbits.search.find_cycles`).
     """
 
     z_star: np.ndarray
@@ -61,6 +63,7 @@ class CycleResult:
     n_jvp: int = 0
     wall_time_s: float = 0.0
     history: tuple[float, ...] = ()
+    on_fallback: bool = False
 
 
 def segment_lengths(period: int, n_shoot: int) -> list[int]:

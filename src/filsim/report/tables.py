@@ -438,8 +438,14 @@ def _classify(ds, period: int, p_max: int, returns) -> dict:
         return entry
     # a solve that met a looser tolerance than CONFIRM_RESIDUAL counts as failed here
     failed = (~ok | (residual > CONFIRM_RESIDUAL)) & (solved == period) & np.isfinite(residual)
+    near_miss = ""
     if failed.any():
         entry["best_failed_residual"] = float(residual[failed].min())
+        k = int(np.flatnonzero(failed)[np.argmin(residual[failed])])
+        mult = _multipliers(ds, k)
+        if mult.size:  # the search's near-miss multipliers (`near_miss_floquet`)
+            entry["multipliers"] = _fmt_multipliers(mult)
+            near_miss = f", multipliers there {entry['multipliers']}"
     close = returns.get(period)
     # without a recorded closest return, an attempt that ended below the
     # acceptance stands for a near return
@@ -449,7 +455,9 @@ def _classify(ds, period: int, p_max: int, returns) -> dict:
         else (failed.any() and float(residual[failed].min()) <= PAPER_ACCEPT)
     )
     tried = (
-        f"best residual {entry['best_failed_residual']:.1e}" if failed.any() else "no seed solved"
+        f"best residual {entry['best_failed_residual']:.1e}{near_miss}"
+        if failed.any()
+        else "no seed solved"
     )
     seen = f"closest return {close:.2g}" if close is not None else "no closest return recorded"
     entry["class"] = NEAR_RETURN if near else NO_NEAR_RETURN
@@ -482,8 +490,9 @@ def classify_table2(cycle_files, p_max: int) -> list[dict]:
       returns counts a failed attempt below 2e-2 instead;
     * ``no near return``: searched, and neither.
 
-    The multipliers of a failed attempt are not computed by the search, so
-    a near return's evidence has its best residual only.
+    A near return's or a searched entry's evidence has its best failed
+    residual, and the leading multipliers there where the search computed
+    them (``near_miss_floquet``; column ``multipliers``).
     """
     from ..io import read_dataset
 

@@ -266,12 +266,12 @@ cycles:
   branches:               # results/branches/sigma{sigma}.nc: every period-1 orbit converged at the
                           # smallest mubar of a column, followed up it by pseudo-arclength in
                           # ln mubar (the straight fixed point is skipped: a family over the
-                          # orientation, where the arclength system is singular). Not run yet at
-                          # this scale; estimated cost: each point takes the dense Jacobian of its
-                          # segments (2N - 2 = 510 tangent directions, 0.75 s of CPU each per
-                          # period at mubar 3.35e4, rtol 1e-10) and ~60 products for the corrector,
-                          # ~7 min of one core; ln(1000) / 0.1 = 70 or more points per column:
-                          # ~12 h per column, ~36 h for the grid (more at large mubar)
+                          # orientation, where the arclength system is singular). Each point
+                          # takes the dense Jacobian of its segments (2N - 2 = 510 tangent
+                          # directions): rodas4's tangent costs 0.54 s of CPU per direction and
+                          # period at mubar 3.35e4, rtol 1e-10, the NDF's 6 ms (32 at once)
+    jvp_integrator: ndf   # products and dense Jacobians from the NDF's tangent (residuals from
+                          # rodas4's map): about 12 s of CPU per point at mubar 4.47e4
     steps_per_period: 4   # shooting points T/4 apart, as in the search
     n_shoot: 4
     step: 0.02            # in ln mubar: 2 % of mubar, growing to max_step after easy steps

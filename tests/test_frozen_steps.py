@@ -232,3 +232,34 @@ def test_segment_maps_keep_one_schedule_per_segment(scene, rng):
     assert maps[0].book.n_recorded == 1 and maps[0].book.n_replayed == 1
     plain = ShapeMap(scene)
     assert plain.segment_maps(2) == [plain, plain]
+
+
+def test_with_products_takes_its_values_from_one_map_and_its_products_from_the_other(rng):
+    """WithProducts: step, difference and layout of the residual map (rodas4), products
+    and dense Jacobians of the product map (the NDF); tolerances, steps per period and
+    segment maps change both alike."""
+    from filsim.orbits.maps import WithProducts
+
+    rodas = Scene.from_dict(SCENE).replace(
+        {"integrator.method": "rodas4", "integrator.rtol": 1e-10, "integrator.atol": 1e-10}
+    )
+    residual_map, product_map = (
+        ShapeMap(rodas),
+        ShapeMap(rodas.replace({"integrator.method": "ndf"})),
+    )
+    both = WithProducts(residual_map, product_map)
+    z = residual_map.from_positions(_bent_positions(residual_map.scene, rng))
+    v = rng.normal(size=z.size)
+    np.testing.assert_array_equal(both.step(z), residual_map.step(z))
+    np.testing.assert_array_equal(both.jvp(z, v), product_map.jvp(z, v))
+    assert both.size == residual_map.size and both.has_jvp
+    np.testing.assert_array_equal(both.normalize(z + 7.0), residual_map.normalize(z + 7.0))
+    # the two tangents agree to the NDF's accuracy at 1e-10 (tests/test_ndf_tangent.py)
+    exact = residual_map.jvp(z, v)
+    assert np.linalg.norm(both.jvp(z, v) - exact) <= 1e-5 * np.linalg.norm(exact)
+    tight = both.with_rtol(1e-11).with_steps_per_period(2)
+    assert tight.residual_map.scene.integrator.rtol == tight.product_map.scene.integrator.rtol
+    assert tight.residual_map.steps_per_period == tight.product_map.steps_per_period == 2
+    assert all(isinstance(m, WithProducts) for m in both.segment_maps(3))
+    with pytest.raises(AttributeError):
+        both.no_such_attribute  # noqa: B018

@@ -105,10 +105,13 @@ def test_a_column_whose_first_row_is_straight_gives_no_branch(tmp_path):
         follow_column([first, other], {})
 
 
-@pytest.mark.slow
-def test_a_buckled_orbit_followed_up_the_column(tmp_path):
+@pytest.mark.parametrize(
+    "jvp_integrator", [pytest.param(None, marks=pytest.mark.slow), "ndf"]
+)  # rodas4's dense Jacobians: 26 s; the NDF's: 7 s
+def test_a_buckled_orbit_followed_up_the_column(tmp_path, jvp_integrator):
     """32 beads at mubar 3.35e4 buckle into a stable period-1 orbit; it is followed up
-    towards the next row, 4.47e4, in ln(mubar / 3.35e4), a few points."""
+    towards the next row, 4.47e4, in ln(mubar / 3.35e4), a few points: with rodas4's
+    tangent, and with the NDF's products and dense Jacobians (rodas4's residuals)."""
     from filsim.io import run_to_dataset
     from filsim.simulate import simulate
 
@@ -126,7 +129,8 @@ def test_a_buckled_orbit_followed_up_the_column(tmp_path):
     first = write_dataset(cycles_dataset([found], attrs, rest_length=rest), tmp_path / "a.nc")
     top = scene_attrs(fmap.scene.at_point(4.47e4, 1.0, 1))
     second = write_dataset(cycles_dataset([], top, rest_length=rest), tmp_path / "b.nc")
-    params = {"max_points": 4, "step": 0.02, "max_step": 0.05, "locate_tol": 1e-2}
+    params = {"max_points": 4, "step": 0.02, "max_step": 0.05, "locate_tol": 1e-2,
+              "jvp_integrator": jvp_integrator}  # fmt: skip
     ds = branches_to_file([first, second], params, tmp_path / "br.nc")
     assert ds.sizes["branch"] == 1 and str(ds["start_status"].values[0]) == FOLLOWED
     assert ds.sizes["point"] == 4 and str(ds["branch_message"].values[0]) == "4 points"

@@ -1,4 +1,5 @@
-"""The staged cycle search (filsim.orbits.search): its list of stages and their gates.
+"""The staged cycle search (filsim.orbits.search, filsim.orbits.stages): its list of stages
+and their gates.
 
 The maps are the closed forms of test_cycles: a quadratic map with a known fixed
 point at half steps, and the slow curved map centred at (1, 1).
@@ -14,8 +15,9 @@ import pytest
 from test_cycles import _HalfPeriodMap, slow_curved_map
 
 from filsim.orbits.maps import IteratedMap
-from filsim.orbits.search import StageGates, find_cycles, search_stages
+from filsim.orbits.search import find_cycles
 from filsim.orbits.shooting import CycleResult
+from filsim.orbits.stages import StageGates, search_stages
 
 
 def _result(residual: float) -> CycleResult:

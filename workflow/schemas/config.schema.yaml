@@ -435,6 +435,13 @@ properties:
           below: {type: number, minimum: 0, maximum: 1, default: 0.5}
           above: {type: number, minimum: 0, default: 0.0}
           duplicate_tol: {type: number, minimum: 0, default: 1.0e-6}
+          jvp_integrator:
+            description: >
+              method of the products and dense Jacobians (ndf: its exact tangent, with
+              rodas4's residuals); null - rodas4's tangent
+            type: [string, "null"]
+            enum: [ndf, null]
+            default: null
   drag_comparison:
     description: local vs Rotne-Prager drag at a few points (filsim.studies.drag.drag_comparison_to_file)
     type: object

@@ -711,36 +711,48 @@ def filament_branches(
     settings: ArclengthSettings = ArclengthSettings(tol=1e-9),
     switch_doublings: int = 0,
     log_mubar: bool = False,
+    jvp_integrator: str | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> list[Branch]:
     """Branches of a period-``period`` orbit of the filament's map in mubar.
 
     ``scene`` gives everything but mubar; the map
-    (:class:`~filsim.orbits.maps.ShapeMap`, ``steps_per_period``) is integrated
-    with rodas4 at ``rtol = atol = rtol`` and differentiated by its tangent
-    equations. The parameter is scaled by ``mubar_from`` (a step of 0.01 is 1 %
-    of it); with ``log_mubar`` it is ``ln(mubar / mubar_from)`` instead,
-    unscaled (a step of 0.01 is 1 % of the current mubar, the natural measure
-    on a log-spaced grid; zero at the start, so that ``dF/dp``'s difference
-    step stays that of a scaled parameter), and the branches' parameters and
-    brackets are ``ln(mubar / mubar_from)``.
-    ``settings.bounds`` are in mubar either way. The orbit measure is Theta
-    (:func:`filsim.shape.theta`, radians) at the orbit's first period end. The
-    straight filament is a family of fixed points over the orientation (a
-    multiplier 1 everywhere), for which the bordered system is singular: follow
-    buckled orbits.
+    (:class:`~filsim.orbits.maps.ShapeMap`, ``steps_per_period``) is integrated with
+    rodas4 at ``rtol = atol = rtol`` and differentiated by its tangent equations; with
+    ``jvp_integrator`` (``ndf``) the Jacobian-vector products and the dense Jacobians
+    come from that method's exact tangent instead
+    (:class:`~filsim.orbits.maps.WithProducts`; the NDF's costs a fraction of rodas4's
+    per direction), the residuals still from rodas4. The parameter is scaled by
+    ``mubar_from`` (a step of 0.01 is 1 % of it); with ``log_mubar`` it is ``ln(mubar /
+    mubar_from)`` instead, unscaled (a step of 0.01 is 1 % of the current mubar, the
+    natural measure on a log-spaced grid; zero at the start, so that ``dF/dp``'s
+    difference step stays that of a scaled parameter), and the branches' parameters and
+    brackets are ``ln(mubar / mubar_from)``. ``settings.bounds`` are in mubar either
+    way. The orbit measure is Theta (:func:`filsim.shape.theta`, radians) at the orbit's
+    first period end. The straight filament is a family of fixed points over the
+    orientation (a multiplier 1 everywhere), for which the bordered system is singular:
+    follow buckled orbits.
     """
     from .. import shape
     from ..strobe import with_tangent_method
-    from .maps import ShapeMap
+    from .maps import ShapeMap, WithProducts
 
     base = with_tangent_method(scene.replace({"integrator.rtol": rtol, "integrator.atol": rtol}))
 
+    if jvp_integrator not in (None, "ndf"):
+        raise ValueError(f"`jvp_integrator` must be 'ndf' or None, got {jvp_integrator!r}")
+
     def map_at(mubar):
-        return ShapeMap(
-            base.replace({"filament.mubar": float(mubar)}),
-            jvp_method="tangent",
-            steps_per_period=int(steps_per_period),
+        scene_at = base.replace({"filament.mubar": float(mubar)})
+        residual_map = ShapeMap(
+            scene_at, jvp_method="tangent", steps_per_period=int(steps_per_period)
+        )
+        if jvp_integrator is None:
+            return residual_map
+        products = scene_at.replace({"integrator.method": jvp_integrator})
+        return WithProducts(
+            residual_map,
+            ShapeMap(products, jvp_method="tangent", steps_per_period=int(steps_per_period)),
         )
 
     first_map = map_at(mubar_from)

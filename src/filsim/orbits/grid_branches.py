@@ -64,6 +64,7 @@ BRANCH_DEFAULTS: dict[str, Any] = {
     "below": 0.5,
     "above": 0.0,
     "duplicate_tol": 1.0e-6,
+    "jvp_integrator": None,
 }
 
 FOLLOWED = "followed"
@@ -230,6 +231,7 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None):
             settings=settings,
             switch_doublings=int(p["switch_doublings"]),
             log_mubar=True,
+            jvp_integrator=p["jvp_integrator"],
             progress=say,
         )
         start.branches = list(range(len(branches), len(branches) + len(got)))

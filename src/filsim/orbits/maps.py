@@ -408,3 +408,58 @@ class ShapeMap:
         if not np.all(np.isfinite(z)):
             raise MapError("`z` is not finite")
         return z
+
+
+@dataclass(frozen=True)
+class WithProducts:
+    """``residual_map`` with the Jacobian-vector products of ``product_map``.
+
+    Both are the same flow integrated by different methods (:class:`ShapeMap`):
+    every value (``step``, ``difference``, the layout) is ``residual_map``'s, so an
+    orbit is converged on it, while the products, the dense Jacobians included,
+    come from ``product_map``, for instance the NDF's exact tangent at a fraction
+    of rodas4's cost. An inexact Jacobian only turns Newton's last iterations
+    from quadratic to linear; the multipliers are ``product_map``'s.
+    """
+
+    residual_map: ShapeMap
+    product_map: ShapeMap
+
+    def __getattr__(self, name):
+        # the layout and everything else of the residual map (not the fields
+        # themselves, which copy and pickle look up before they are set)
+        if name in ("residual_map", "product_map") or name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self.residual_map, name)
+
+    @property
+    def has_jvp(self) -> bool:
+        return self.product_map.has_jvp
+
+    def step(self, z, n=1, start=0) -> np.ndarray:
+        return self.residual_map.step(z, n, start)
+
+    def jvp(self, z, v, n=1, start=0) -> np.ndarray:
+        return self.product_map.jvp(z, v, n, start)
+
+    def jacobian(self, z, n=1) -> np.ndarray:
+        return self.product_map.jacobian(z, n)
+
+    def difference(self, a, b) -> np.ndarray:
+        return self.residual_map.difference(a, b)
+
+    def normalize(self, z) -> np.ndarray:
+        return self.residual_map.normalize(z)
+
+    def with_rtol(self, rtol: float) -> WithProducts:
+        return WithProducts(self.residual_map.with_rtol(rtol), self.product_map.with_rtol(rtol))
+
+    def with_steps_per_period(self, steps: int) -> WithProducts:
+        return WithProducts(
+            self.residual_map.with_steps_per_period(steps),
+            self.product_map.with_steps_per_period(steps),
+        )
+
+    def segment_maps(self, m: int) -> list[WithProducts]:
+        maps = zip(self.residual_map.segment_maps(m), self.product_map.segment_maps(m), strict=True)
+        return [WithProducts(r, p) for r, p in maps]

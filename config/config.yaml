@@ -271,7 +271,8 @@ cycles:
                           # directions): rodas4's tangent costs 0.54 s of CPU per direction and
                           # period at mubar 3.35e4, rtol 1e-10, the NDF's 6 ms (32 at once)
     jvp_integrator: ndf   # products and dense Jacobians from the NDF's tangent (residuals from
-                          # rodas4's map): about 12 s of CPU per point at mubar 4.47e4
+                          # rodas4's map): a branch's first point at mubar 4.47e4 took 10.3 s of
+                          # CPU against 479 s with rodas4's tangent, the next ones about 12 s
     steps_per_period: 4   # shooting points T/4 apart, as in the search
     n_shoot: 4
     step: 0.02            # in ln mubar: 2 % of mubar, growing to max_step after easy steps

@@ -123,6 +123,12 @@ cycles:
     first_iter: 8
     stall_iter: 3
     relax_periods: 5
+    jvp_rtol: 1.0e-8      # rodas4's map, as before config.yaml's search moved to the frozen
+    map_integrator: null  # NDF: the smoke's straight N = 16 filament is a fixed point at every
+    floquet_rtol: null    # orientation, and each map rotates it a little per period, so Newton
+    fallback_iter: null   # wanders along that family on the frozen map (docs/orbits.md)
+    seed_return: null
+    near_miss_floquet: null
   points: []              # config.yaml's per-point searches are off this grid
   orbit_point:
     sigma: 1.0

@@ -33,9 +33,9 @@ class StageGates:
     fallback_below
         The fallback map's stage (``fallback_iter`` iterations on a second map,
         rodas4's for the frozen-step NDF) runs only below this: where the
-        search's map stalled beside an orbit (the frozen NDF's re-anchored
-        solves stall at 5e-7 to 1e-4 on some buckled orbits), not where it is
-        still far from one.
+        search's map ended beside an orbit (a frozen-NDF solution that its
+        own re-anchored steps do not hold, or a stall), not where it is still
+        far from one.
     near_miss_below
         With ``near_miss_floquet``, the best failed iterate of a period that
         did not converge gets its leading multipliers when its residual is
@@ -177,9 +177,9 @@ def search_stages(
                 )
             )
         if fallback_iter > 0:
-            # a second map for the iterates the first one stalls beside: the frozen
-            # NDF's re-anchored solves stall at 5e-7 to 1e-4 on some buckled orbits
-            # that rodas4's map converges
+            # a second map for the iterates the first one will not accept: most are
+            # frozen-NDF solutions at 1e-11 that the steps recorded at their own points
+            # do not hold, which rodas4's map converges in a few iterations
             stages.append(
                 SearchStage(
                     "fallback",

@@ -129,6 +129,7 @@ cycles:
     fallback_iter: null   # wanders along that family on the frozen map (docs/orbits.md)
     seed_return: null
     near_miss_floquet: null
+    min_period_tol: null
   points: []              # config.yaml's per-point searches are off this grid
   orbit_point:
     sigma: 1.0

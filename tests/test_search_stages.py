@@ -200,3 +200,40 @@ def test_orbits_of_the_search_map_and_its_fallback_are_one_within_the_maps_diffe
     assert len(deduplicate([orbit(1.0), orbit(1.0005)])) == 2
     assert len(deduplicate([orbit(1.0), orbit(1.0005, on_fallback=True)])) == 1
     assert len(deduplicate([orbit(1.0), orbit(1.01, on_fallback=True)])) == 2
+
+
+class _TwoLapMap:
+    """x' = 1 + 0.5 (x - 1) + eps at odd phases: a 2-cycle whose two points are eps
+    apart, as two laps of one orbit come out when each segment replays its own steps."""
+
+    steps_per_period = 1
+    has_jvp = True
+    fd_noise = 1e-16
+
+    def __init__(self, eps):
+        self.eps = eps
+
+    def step(self, x, n=1, start=0):
+        for k in range(int(n)):
+            x = 1.0 + 0.5 * (x - 1.0) + (self.eps if (start + k) % 2 else 0.0)
+        return x
+
+    def jvp(self, x, v, n=1, start=0):
+        return v * 0.5 ** int(n)
+
+    def difference(self, a, b):
+        return a - b
+
+    def normalize(self, x):
+        return x
+
+
+def test_min_period_tol_decides_whether_two_close_laps_are_one_orbit():
+    """Solved for period 2, the laps 1e-5 apart are a period-2 orbit at the default
+    tolerance (1e-6) and a period-1 orbit at min_period_tol 1e-4."""
+    states = np.array([[1.0], [1.0], [1.0]])
+    options = dict(max_per_period=1, tol=1e-12, floquet=0, periods=[2])
+    _, (strict,) = find_cycles(_TwoLapMap(1e-5), states, 2, 1.0, **options)
+    _, (loose,) = find_cycles(_TwoLapMap(1e-5), states, 2, 1.0, **options, min_period_tol=1e-4)
+    assert (strict.period, strict.solved_period) == (2, 2)
+    assert (loose.period, loose.solved_period) == (1, 2)

@@ -62,6 +62,12 @@ $defs:
           null - every seed
         type: [number, "null"]
         exclusiveMinimum: 0
+      min_period_tol:
+        description: >
+          relative distance within which an orbit's points repeating after a divisor of
+          its period make that divisor its minimal period; null - 1e-6
+        type: [number, "null"]
+        exclusiveMinimum: 0
       near_miss_floquet:
         description: >
           leading Floquet multipliers at the best failed iterate of each period that did
@@ -364,8 +370,8 @@ properties:
           divisor_margin: {default: 0.0}
           first_iter: {default: 5}
           # polish_iter, picard_iter, picard_basis, extend_periods, periods,
-          # jvp_integrator, map_integrator, floquet_rtol, fallback_iter, seed_return and
-          # near_miss_floquet have no default: left out they are off, and the
+          # jvp_integrator, map_integrator, floquet_rtol, fallback_iter, seed_return,
+          # near_miss_floquet and min_period_tol have no default: left out they are off, and the
           # params of searches made
           # before they existed stay unchanged (so those are not rerun)
       points:

@@ -55,6 +55,7 @@ SEARCH_DEFAULTS: dict[str, Any] = {
     "fallback_iter": None,
     "seed_return": None,
     "near_miss_floquet": None,
+    "min_period_tol": None,
 }
 OPTIONAL_SEARCH_KEYS = (
     "polish_iter",
@@ -68,6 +69,7 @@ OPTIONAL_SEARCH_KEYS = (
     "fallback_iter",
     "seed_return",
     "near_miss_floquet",
+    "min_period_tol",
 )
 
 
@@ -178,7 +180,9 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     (solve only the seeds whose shape returns within this relative distance after their
     period, in the paper's norm, :func:`_shape_return_test`; absent: every seed),
     ``near_miss_floquet`` (leading multipliers at the best failed iterate of each period
-    that did not converge, below a residual of 2e-2; absent: none).
+    that did not converge, below a residual of 2e-2; absent: none), ``min_period_tol``
+    (the relative distance within which an orbit's points repeating after a divisor of
+    its period make that divisor its minimal period; absent: 1e-6).
     """
     unknown = sorted(set(params) - set(SEARCH_DEFAULTS))
     if unknown:
@@ -228,6 +232,11 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         fallback_jvp_map=fallback.with_rtol(FALLBACK_JVP_RTOL) if fallback else None,
         accept_seed=_shape_return_test(fmap.curvature(states), params["seed_return"]),
         near_miss_floquet=int(params["near_miss_floquet"] or 0),
+        **(
+            {"min_period_tol": float(params["min_period_tol"])}
+            if params["min_period_tol"] is not None
+            else {}
+        ),
     )
     attrs = scene_attrs(scene)
     given = {k: v for k, v in params.items() if k not in OPTIONAL_SEARCH_KEYS or v is not None}

@@ -229,10 +229,11 @@ cycles:
     floquet_tol: 1.0e-6   # their relative accuracy (ARPACK; each product integrates the orbit)
     near_miss_floquet: 3  # leading multipliers at the best failed iterate of each period that
                           # did not converge (residual below 2e-2): a near return's evidence
-    min_period_tol: 1.0e-4  # points repeating after a divisor d of p within this make d the
+    min_period_tol: 1.0e-3  # points repeating after a divisor d of p within this make d the
                           # minimal period: on the frozen map each segment replays its own steps,
-                          # and two laps of the period-6 orbit at sigma 1, mubar 9.57e4 solved
-                          # as period 12 differ by up to 3e-6 (1e-6 called them period 12)
+                          # so laps of one orbit differ (up to 2.2e-5 here: the period-2 orbit
+                          # at sigma 1, mubar 4.47e5 solved as period 6); the bound of orbits
+                          # across maps (filsim.orbits.search.ACROSS_MAPS_TOL)
     first_iter: 8         # iterations with shooting points at period ends only, before the
                           # points inside the period
     stall_iter: 3         # give up a stage whose residual fell less than 2x in 3 iterations

@@ -210,7 +210,8 @@ cycles:
                           # entries have period <= 12)
     threshold: 0.5        # recurrence distance |z_{n+p} - z_n| accepted as a seed (z: angles, l/a)
     seed_return: 0.1      # ... and the shape's own return |k_{n+p} - k_n| / |k_n|, the closest
-                          # returns' norm (the confirmed orbits' seeds returned within 3.2e-2);
+                          # returns' norm (at the orbits confirmed to period 3 the closest
+                          # return was at most 3.2e-2);
                           # in the chaotic cells it leaves the few seeds that are near returns
     max_per_period: 3     # seeds tried per period (the closest three)
     divisor_margin: 3.0   # skip a period-p seed that is within 3x as close to recurring after a

@@ -155,6 +155,14 @@ def test_fallback_stage_converges_where_the_search_map_stalls():
     assert "fallback" not in [st.name for st in search_stages(2, tol=1e-9)]
     assert "fallback" in [st.name for st in search_stages(2, tol=1e-9, fallback_iter=2)]
 
+    # with a fallback, the relaxed retry runs on the fallback map too
+    def relaxed_on_fallback(**extra):
+        stages = search_stages(2, tol=1e-9, relax_periods=1, **extra)
+        return [st.on_fallback for st in stages if st.name == "relaxed"]
+
+    assert relaxed_on_fallback() == [False]
+    assert relaxed_on_fallback(fallback_iter=2) == [True]
+
 
 def test_near_miss_multipliers_show_a_folds_ghost():
     """x' = x + c + (x - 1)^2 has no fixed point for c > 0, and |F| is least, c, at

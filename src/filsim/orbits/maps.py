@@ -426,7 +426,8 @@ class WithProducts:
     product_map: ShapeMap
 
     def __getattr__(self, name):
-        # the layout and everything else of the residual map (not the fields
+        # step, difference, normalize, the layout and everything else of the
+        # residual map (not the fields
         # themselves, which copy and pickle look up before they are set)
         if name in ("residual_map", "product_map") or name.startswith("__"):
             raise AttributeError(name)
@@ -436,20 +437,11 @@ class WithProducts:
     def has_jvp(self) -> bool:
         return self.product_map.has_jvp
 
-    def step(self, z, n=1, start=0) -> np.ndarray:
-        return self.residual_map.step(z, n, start)
-
     def jvp(self, z, v, n=1, start=0) -> np.ndarray:
         return self.product_map.jvp(z, v, n, start)
 
     def jacobian(self, z, n=1) -> np.ndarray:
         return self.product_map.jacobian(z, n)
-
-    def difference(self, a, b) -> np.ndarray:
-        return self.residual_map.difference(a, b)
-
-    def normalize(self, z) -> np.ndarray:
-        return self.residual_map.normalize(z)
 
     def with_rtol(self, rtol: float) -> WithProducts:
         return WithProducts(self.residual_map.with_rtol(rtol), self.product_map.with_rtol(rtol))

@@ -21,6 +21,7 @@ from ..strobe import extended_positions, with_tangent_method
 from .continuation import continuation_dataset, filament_continuation
 from .maps import ShapeMap
 from .search import closest_returns, cycles_dataset, find_cycles, recurrence_seeds
+from .shooting import MIN_PERIOD_TOL
 
 # Settings of a run's orbit search (the workflow's `cycles.search`). The last five
 # have no schema default: left out, they are off, and the params of searches made
@@ -201,6 +202,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     positions = extended_positions(run, extend)
     positions = positions[int(params["transient"]) :]
     states = fmap.states(positions)
+    shapes = fmap.curvature(states)
     fallback = _fallback_map(fmap, params)
     results, unique = find_cycles(
         fmap,
@@ -230,13 +232,9 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
         fallback_map=fallback,
         fallback_iter=int(params["fallback_iter"] or 0),
         fallback_jvp_map=fallback.with_rtol(FALLBACK_JVP_RTOL) if fallback else None,
-        accept_seed=_shape_return_test(fmap.curvature(states), params["seed_return"]),
+        accept_seed=_shape_return_test(shapes, params["seed_return"]),
         near_miss_floquet=int(params["near_miss_floquet"] or 0),
-        **(
-            {"min_period_tol": float(params["min_period_tol"])}
-            if params["min_period_tol"] is not None
-            else {}
-        ),
+        min_period_tol=float(params["min_period_tol"] or MIN_PERIOD_TOL),
     )
     attrs = scene_attrs(scene)
     given = {k: v for k, v in params.items() if k not in OPTIONAL_SEARCH_KEYS or v is not None}
@@ -246,7 +244,7 @@ def cycles_run_to_file(run_path: str | Path, params: dict[str, Any], output: str
     attrs["cycles.n_strobes"] = len(positions)  # period ends searched, after the transient
     ds = cycles_dataset(results, attrs)
     p_max = int(params["p_max"])
-    ds["closest_return"] = (("return_period",), closest_returns(fmap.curvature(states), p_max))
+    ds["closest_return"] = (("return_period",), closest_returns(shapes, p_max))
     ds["closest_return"].attrs.update(
         {
             "long_name": "smallest relative return of the trajectory's shape after p periods, "

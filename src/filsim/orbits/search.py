@@ -66,8 +66,9 @@ def same_orbit(a, b, tol: float = 1e-6, difference=None, shifts=()) -> bool:
 ACROSS_MAPS_TOL = 1e-3
 
 
-def _dedupe_tol(a: CycleResult, b: CycleResult, tol: float) -> float:
-    return tol if a.on_fallback == b.on_fallback else max(tol, ACROSS_MAPS_TOL)
+def _dedupe_tol(a_on_fallback: bool, b_on_fallback: bool, tol: float) -> float:
+    """``tol`` for two orbits of one map, at least :data:`ACROSS_MAPS_TOL` across maps."""
+    return tol if a_on_fallback == b_on_fallback else max(tol, ACROSS_MAPS_TOL)
 
 
 def deduplicate(results, tol: float = 1e-6, difference=None, shifts=()) -> list[CycleResult]:
@@ -84,7 +85,13 @@ def deduplicate(results, tol: float = 1e-6, difference=None, shifts=()) -> list[
             continue
         if not any(
             u.period == res.period
-            and same_orbit(u.orbit, res.orbit, _dedupe_tol(u, res, tol), difference, shifts)
+            and same_orbit(
+                u.orbit,
+                res.orbit,
+                _dedupe_tol(u.on_fallback, res.on_fallback, tol),
+                difference,
+                shifts,
+            )
             for u in unique
         ):
             unique.append(res)
@@ -302,13 +309,12 @@ def find_cycles(
         picard_iter=picard_iter,
         picard_basis=picard_basis,
         fallback_iter=fallback_iter if fallback_map is not None else 0,
-        relax_on_fallback=fallback_map is not None,
         gates=gates,
     )
 
     def known_floquet(orbit, period, on_fallback=False):
         for r in results:
-            tol = dedupe_tol if r.on_fallback == on_fallback else max(dedupe_tol, ACROSS_MAPS_TOL)
+            tol = _dedupe_tol(r.on_fallback, on_fallback, dedupe_tol)
             if (
                 r.success
                 and r.period == period
@@ -326,15 +332,13 @@ def find_cycles(
         """The stage's map, coarse map and Jacobian map."""
         coarse = solver.get("coarse_map") if stage.coarse else None
         jacobian = solver.get("jvp_map") if stage.jacobian_map else None
+        the_map = fallback_map if stage.on_fallback else fmap
         if stage.on_fallback:
             # products of the fallback's own flow where given: the search map's
             # products are the derivative of another discrete map, and near a
             # multiplier close to 1 that slows Newton to a crawl (frozen NDF products
             # on rodas4's residual at sigma 0.75, mubar 1.67e6: 1.1e-6 to 1.0e-6 in 4)
-            the_map, coarse = fallback_map, None
             jacobian = fallback_jvp_map if fallback_jvp_map is not None else fmap
-        else:
-            the_map = fmap
         if stage.at_period_ends:
             return at_period_ends(the_map), at_period_ends(coarse), at_period_ends(jacobian)
         return the_map, coarse, jacobian

@@ -94,6 +94,10 @@ def _steps_per_period(fmap) -> int:
     return int(getattr(fmap, "steps_per_period", 1))
 
 
+# relative distance within which an orbit's points repeating after a divisor of
+# its period make that divisor its minimal period (periodic_orbit's default)
+MIN_PERIOD_TOL = 1e-6
+
 # solves of a frozen-step map from its own solution (new schedules) before giving up
 REANCHOR_ROUNDS = 3
 
@@ -307,7 +311,7 @@ def periodic_orbit(
     krylov_tol: float = 1e-4,
     trust_radius: float | None = None,
     floquet: int = 10,
-    min_period_tol: float = 1e-6,
+    min_period_tol: float = MIN_PERIOD_TOL,
     seed_index: int = -1,
     condense: bool = True,
     callback: Callable[[dict], None] | None = None,

@@ -12,6 +12,11 @@ from dataclasses import dataclass
 
 from .shooting import CycleResult
 
+# the relative residual at which the paper's solver accepted an orbit: 2e-2 is
+# the acceptance of the authors' public code (FlexibleFilament); the paper's
+# text does not state it
+PAPER_ACCEPT = 2e-2
+
 
 @dataclass(frozen=True)
 class StageGates:
@@ -46,7 +51,7 @@ class StageGates:
     polish_below_tol: float = 100.0
     refine_below: float = 1e-3
     fallback_below: float = 1e-4
-    near_miss_below: float = 2e-2
+    near_miss_below: float = PAPER_ACCEPT
 
 
 DEFAULT_GATES = StageGates()
@@ -129,7 +134,6 @@ def search_stages(
     picard_iter: int = 0,
     picard_basis: int = 6,
     fallback_iter: int = 0,
-    relax_on_fallback: bool = False,
     gates: StageGates = DEFAULT_GATES,
 ) -> list[SearchStage]:
     """The stages that :func:`find_cycles` tries on each seed, in order.
@@ -138,8 +142,8 @@ def search_stages(
     best iterate so far is skipped, a converged stage ends the seed's search,
     and so does the first ``final`` stage that runs. ``steps_per_period = s``
     of the map; ``period_ends``: whether it has ``with_steps_per_period``.
-    ``relax_on_fallback``: the relaxed retry runs on the fallback map. The
-    other settings are those of :func:`find_cycles`.
+    With ``fallback_iter > 0`` the relaxed retry runs on the fallback map too.
+    The other settings are those of :func:`find_cycles`.
     """
     s = int(steps_per_period)
     if s == 1:
@@ -207,7 +211,7 @@ def search_stages(
                     max_iter=int(first_iter),
                     coarse=False,
                     relax_periods=int(relax_periods),
-                    on_fallback=relax_on_fallback,
+                    on_fallback=fallback_iter > 0,
                 )
             )
         if picard_iter > 0:

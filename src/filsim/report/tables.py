@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..io import grid_point, read_dataset
+from ..orbits.stages import PAPER_ACCEPT
 from ..scene import Scene
 
 
@@ -210,12 +211,6 @@ def _paper_cell(mubar: float, sigma: float):
 
 def _join(periods) -> str:
     return " ".join(str(p) for p in periods) if len(periods) else "-"
-
-
-# the relative residual at which the paper's solver accepted an orbit: 2e-2 is
-# the acceptance of the authors' public code (FlexibleFilament); the paper's
-# text does not state it
-PAPER_ACCEPT = 2e-2
 
 
 def table2_comparison(cycle_files, p_max: int) -> list[dict]:
@@ -440,8 +435,8 @@ def _classify(ds, period: int, p_max: int, returns) -> dict:
     failed = (~ok | (residual > CONFIRM_RESIDUAL)) & (solved == period) & np.isfinite(residual)
     near_miss = ""
     if failed.any():
-        entry["best_failed_residual"] = float(residual[failed].min())
         k = int(np.flatnonzero(failed)[np.argmin(residual[failed])])
+        entry["best_failed_residual"] = float(residual[k])
         mult = _multipliers(ds, k)
         if mult.size:  # the search's near-miss multipliers (`near_miss_floquet`)
             entry["multipliers"] = _fmt_multipliers(mult)
@@ -452,7 +447,7 @@ def _classify(ds, period: int, p_max: int, returns) -> dict:
     near = (
         close < PAPER_ACCEPT
         if close is not None
-        else (failed.any() and float(residual[failed].min()) <= PAPER_ACCEPT)
+        else (failed.any() and entry["best_failed_residual"] <= PAPER_ACCEPT)
     )
     tried = (
         f"best residual {entry['best_failed_residual']:.1e}{near_miss}"

@@ -21,6 +21,7 @@ from filsim.orbits.search import cycles_dataset
 from filsim.orbits.shooting import CycleResult
 from filsim.report.figures import (
     ENTRY_CLASS_COLOURS,
+    ENTRY_CLASS_LABELS,
     leading_period_figure,
     orbit_figure,
     table2_classes_figure,
@@ -64,7 +65,8 @@ def test_classes_figure_draws_every_entry_in_its_class_colour(entries):
     legend = [t.get_text() for t in fig.axes[-1].get_legend().get_texts()]
     for count in entry_class_counts(rows):
         if count["paper"] or count["new"]:
-            assert f"{count['class']} ({count['paper']} paper, {count['new']} new)" in legend
+            label = ENTRY_CLASS_LABELS.get(count["class"], count["class"])
+            assert f"{label} ({count['paper']} paper, {count['new']} new)" in legend
     assert any("FlexibleFilament" in t.get_text() for t in fig.texts)
 
 

@@ -707,6 +707,7 @@ def drag_comparison_figure(ds: xr.Dataset):
 # the orbit figures live in their own module; their names stay importable from here
 from .orbit_figures import (  # noqa: E402, F401
     ENTRY_CLASS_COLOURS,
+    ENTRY_CLASS_LABELS,
     ORBIT_TIME_COLOURS,
     branch_figure,
     continuation_figure,

@@ -47,13 +47,21 @@ def _entry_style_class(row) -> str:
 
 # class of a table II entry -> colour (tables.ENTRY_CLASSES, confirmed split by shape)
 ENTRY_CLASS_COLOURS = {
-    "confirmed": "tab:green",
+    "confirmed": "darkgreen",
     "confirmed, buckled": "tab:green",
     "confirmed, straight fixed point": "tab:olive",
     "converged to a shorter period": "tab:orange",
     "near return only": "gold",
     "no near return": "tab:red",
     "not searched": "0.75",
+}
+
+# the legend's names where the class's own needs its scope said: the table's
+# "confirmed" holds the periods above 1, which the table does not split by shape
+ENTRY_CLASS_LABELS = {
+    "confirmed": "confirmed, period > 1",
+    "confirmed, buckled": "confirmed, period 1, buckled",
+    "confirmed, straight fixed point": "confirmed, period 1, straight fixed point",
 }
 
 
@@ -120,7 +128,7 @@ def table2_classes_figure(entries_csv: str):
                 mfc=colour,
                 mec="k",
                 mew=0.4,
-                label=f"{name} ({paper} paper, {new} new)",
+                label=f"{ENTRY_CLASS_LABELS.get(name, name)} ({paper} paper, {new} new)",
             )  # fmt: skip
         )
     handles.append(plt.Line2D([], [], ls="", marker="s", ms=7, mfc="none", mec="0.3", mew=1.5,

@@ -36,7 +36,7 @@ def test_search_stages_are_listed_with_their_named_gates():
     gate = {st.name: st.enter_below for st in stages}
     assert gate["polish"] == pytest.approx(100.0 * 1e-9)
     assert gate["relaxed"] == gate["newton_picard"] == gate["inner_from_iterate"] == 1e-3
-    assert math.isinf(gate["period_end"]) and math.isinf(gate["inner_from_seed"])
+    assert math.isinf(gate["period_end"]) and gate["inner_from_seed"] == 1e-2
     assert [st.final for st in stages] == [False] * 4 + [True] * 2
     # the optional stages drop out when their iterations are 0; without first_iter (or
     # a map without with_steps_per_period) only the inner points from the seed are left
@@ -51,7 +51,11 @@ def test_search_stages_are_listed_with_their_named_gates():
     # a finite gate needs an iterate below it; an infinite one admits the first stage
     assert not moved[2].admits(None) and not moved[2].admits(_result(1e-4))
     assert moved[2].admits(_result(1e-6))
-    assert stages[0].admits(None) and stages[5].admits(_result(1.0))
+    assert stages[0].admits(None) and stages[5].admits(_result(5e-3))
+    assert not stages[5].admits(_result(1e-2))
+    # without a period-end stage the inner points from the seed are the first stage
+    (first,) = search_stages(2, tol=1e-9, first_iter=0)
+    assert first.admits(None)
 
 
 def test_polish_gate_decides_whether_a_near_miss_is_polished():
@@ -245,3 +249,70 @@ def test_min_period_tol_decides_whether_two_close_laps_are_one_orbit():
     _, (loose,) = find_cycles(_TwoLapMap(1e-5), states, 2, 1.0, **options, min_period_tol=1e-4)
     assert (strict.period, strict.solved_period) == (2, 2)
     assert (loose.period, loose.solved_period) == (1, 2)
+
+
+def _smooth_half_map():
+    return IteratedMap(
+        lambda x: 1.0 + 0.5 * (x - 1.0) + 0.4 * (x - 1.0) ** 2,
+        lambda x, v: (0.5 + 0.8 * (x - 1.0)) * v,
+    )
+
+
+def test_seed_inner_gate_ends_a_seed_far_from_any_orbit():
+    """A map with no fixed point (a half step x + 0.025 + 1e-3 (x - 1)^2): the
+    period-end stage ends at |F|/|x| of about 5e-2, which the default gate of 1e-2 does
+    not hand to the inner points from the seed; the seed ends with that iterate and says
+    why. Without the gate the inner points run."""
+    drift = _HalfPeriodMap(
+        IteratedMap(lambda x: x + 0.025 + 1e-3 * (x - 1.0) ** 2,
+                    lambda x, v: (1.0 + 2e-3 * (x - 1.0)) * v)
+    )  # fmt: skip
+    states = np.array([[1.0], [1.0]])
+    options = dict(max_per_period=1, tol=1e-10, floquet=0, first_iter=6, max_iter=8)
+    for gate, inner in ((None, False), (math.inf, True)):
+        lines = []
+        gates = StageGates() if gate is None else StageGates(seed_inner_below=gate)
+        results, _ = find_cycles(drift, states, 1, 1.0, **options, progress=lines.append,
+                                 gates=gates)  # fmt: skip
+        (res,) = results
+        assert not res.success and res.residual_norm >= 1e-2
+        assert any("2 shooting points per period next" in line for line in lines) is inner
+        assert res.message.endswith("no inner shooting points from the seed") is not inner
+
+
+def test_an_iterate_on_an_orbit_found_before_skips_the_fallback():
+    """Seeds of period 1 and 2 from one state, on the rough map (a jump of 1e-10,
+    below known_below) with the smooth map as fallback: the period-1 seed stalls and the
+    fallback converges it; the period-2 seed's iterate repeats that orbit twice, so it
+    is counted as that orbit without a second fallback. With known_below 0 the fallback
+    runs for both."""
+    smooth = _smooth_half_map()
+    states = np.array([[1.0 + 2e-3]] * 3)
+    rough = _HalfPeriodMap(_rough_half_map(smooth, 1e-10))
+    options = dict(
+        max_per_period=1, tol=1e-12, floquet=0, first_iter=6, max_iter=8,
+        fallback_map=_HalfPeriodMap(smooth), fallback_iter=4,
+    )  # fmt: skip
+
+    def search(**gates):
+        lines = []
+        results, unique = find_cycles(rough, states, 2, 1.0, **options,
+                                      progress=lines.append, gates=StageGates(**gates))  # fmt: skip
+        return results, unique, lines
+
+    results, unique, lines = search()
+    assert [r.solved_period for r in results] == [1, 2]
+    first, second = results
+    assert first.success and first.on_fallback
+    assert (
+        second.success
+        and second.period == 1
+        and second.message.startswith("the orbit found before")
+    )
+    np.testing.assert_array_equal(second.orbit, first.orbit)
+    assert second.residual_norm == first.residual_norm and second.seed_index == 0
+    assert sum("iterations on the fallback map" in line for line in lines) == 1
+    assert len(unique) == 1
+    results, _, lines = search(known_below=0.0)
+    assert sum("iterations on the fallback map" in line for line in lines) == 2
+    assert all(r.on_fallback and r.success and r.period == 1 for r in results)

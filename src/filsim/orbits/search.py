@@ -433,6 +433,50 @@ def find_cycles(
             return best.z_star
         raise ValueError(f"unknown start {stage.start!r} of stage {stage.name!r}")
 
+    def known_orbit(iterate, period):
+        """The orbit converged before whose points the iterate's period ends repeat
+        (within ACROSS_MAPS_TOL, traversed period / d times), as this seed's result."""
+        start = time.perf_counter()
+        candidates = [r for r in results if r.success and period % r.period == 0]
+        if not candidates:
+            return None
+        end_map = at_period_ends(fmap)
+        starts = np.atleast_2d(iterate.shooting_points)
+        if not 1 <= starts.shape[0] <= period:
+            starts = np.atleast_2d(iterate.z_star)
+        points = []
+        try:
+            # each period end from its own segment's start, as the solve had them
+            for z, length in zip(starts, segment_lengths(period, starts.shape[0]), strict=True):
+                points.append(np.asarray(z, dtype=np.float64))
+                for _ in range(length - 1):
+                    points.append(end_map.step(points[-1], 1))
+        except MAP_ERRORS:
+            return None
+        points = np.stack(points)
+        for r in candidates:
+            tiled = np.tile(r.orbit, (period // r.period, 1))
+            if same_orbit(tiled, points, max(dedupe_tol, ACROSS_MAPS_TOL), fmap.difference,
+                          shifts):  # fmt: skip
+                return dataclasses.replace(
+                    r,
+                    seed_index=seed.index,
+                    solved_period=period,
+                    message=(
+                        f"the orbit found before from strobe {r.seed_index} (period {r.period}): "
+                        f"this seed's iterate (residual {iterate.residual_norm:.3g}) repeats its "
+                        f"points within {ACROSS_MAPS_TOL:g}, so the fallback was not run; "
+                        f"residual and state are that orbit's"
+                    ),
+                    n_iter=iterate.n_iter,
+                    n_residual=iterate.n_residual,
+                    n_jvp=iterate.n_jvp,
+                    history=iterate.history,
+                    shooting_points=iterate.shooting_points,
+                    wall_time_s=iterate.wall_time_s + time.perf_counter() - start,
+                )
+        return None
+
     for k, seed in enumerate(seeds):
         say(f"[{k + 1}/{len(seeds)}] period {seed.period} from strobe {seed.index} "
             f"(recurrence distance {seed.distance:.3g})")  # fmt: skip
@@ -440,6 +484,12 @@ def find_cycles(
         for stage in stages:
             if not stage.admits(best):
                 continue
+            if stage.on_fallback and best.residual_norm < gates.known_below:
+                known = known_orbit(best, seed.period)
+                if known is not None:
+                    results.append(known)
+                    _report(say, known, "an orbit found before")
+                    break
             if best is not None:
                 say(f"    period-end shooting: residual {best.residual_norm:.3g}; "
                     f"{stage.announce}")  # fmt: skip
@@ -473,6 +523,17 @@ def find_cycles(
             # go on from the better of the two iterates, with the work of both
             better, other = (res, best) if res.residual_norm < best.residual_norm else (best, res)
             best = _with_work_of(better, other)
+        else:
+            if best is not None:
+                # no final stage admitted the iterate: the seed ends with it
+                results.append(
+                    dataclasses.replace(
+                        best,
+                        message=f"{best.message}; above {gates.seed_inner_below:g}, "
+                        "no inner shooting points from the seed",
+                    )
+                )
+                _report(say, results[-1], "period-end shooting")
     if near_miss_floquet > 0:
         results = _near_miss_multipliers(
             results, fmap, near_miss_floquet, gates.near_miss_below, say, **solver

@@ -25,6 +25,7 @@ from .shooting import (
     _failed,
     _steps_per_period,
     floquet_multipliers,
+    orbit_points,
     periodic_orbit,
     segment_lengths,
     segment_starts,
@@ -440,20 +441,16 @@ def find_cycles(
         candidates = [r for r in results if r.success and period % r.period == 0]
         if not candidates:
             return None
-        end_map = at_period_ends(fmap)
         starts = np.atleast_2d(iterate.shooting_points)
         if not 1 <= starts.shape[0] <= period:
             starts = np.atleast_2d(iterate.z_star)
-        points = []
         try:
             # each period end from its own segment's start, as the solve had them
-            for z, length in zip(starts, segment_lengths(period, starts.shape[0]), strict=True):
-                points.append(np.asarray(z, dtype=np.float64))
-                for _ in range(length - 1):
-                    points.append(end_map.step(points[-1], 1))
+            points = orbit_points(
+                at_period_ends(fmap), starts, segment_lengths(period, starts.shape[0])
+            )
         except MAP_ERRORS:
             return None
-        points = np.stack(points)
         for r in candidates:
             tiled = np.tile(r.orbit, (period // r.period, 1))
             if same_orbit(tiled, points, max(dedupe_tol, ACROSS_MAPS_TOL), fmap.difference,

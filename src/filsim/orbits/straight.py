@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from filsim.orbits.shooting import floquet_multipliers
+from .shooting import floquet_multipliers
 
 # |P(z) - z| / |z| above which the straight state is not held over one period: round-off
 # on the exact straight chain, grown by a strongly unstable bending mode, then bends it
@@ -38,8 +38,8 @@ class StraightPoint:
     ``|P(z) - z| / |z|`` after one period; ``multipliers``: the leading Floquet
     multipliers by decreasing modulus; ``family``: the index of the family's
     multiplier (the one closest to 1); ``leading``: the largest modulus among the
-    others; ``held``: ``residual <=``
-    :data:`HELD_RESIDUAL`, so that the multipliers are the straight state's.
+    others; ``held``: ``residual <=`` :data:`HELD_RESIDUAL`, so that the
+    multipliers are the straight state's.
     """
 
     psi: float
@@ -100,8 +100,8 @@ def straight_multipliers(fmap, orientations, n_eig: int = 6) -> list[StraightPoi
         raise ValueError(f"`n_eig` must be at least 2 (the family's and one more), got {n_eig}")
     points = []
     for psi in psis:
-        if hasattr(fmap, "book"):
-            fmap.book.clear()
+        # anchors of another orientation are of no use to this one
+        fmap.book.clear()
         z, _ = straight_fixed_point(fmap, psi)
         residual = float(np.linalg.norm(fmap.step(z, 1) - z) / np.linalg.norm(z))
         mult = floquet_multipliers(fmap, [z], [1], n_eig=int(n_eig))

@@ -660,7 +660,7 @@ def test_table2_comparison_with_the_paper(tmp_path):
 
     matplotlib.use("Agg")
     from filsim.report.figures import leading_period_figure
-    from filsim.report.tables import write_table2_entries
+    from filsim.report.table2_entries import write_table2_entries
 
     out = [tmp_path / n for n in ("e.csv", "e.tex", "ec.csv")]
     write_table2_entries([path, tmp_path / "d.nc"], *out, p_max=3)

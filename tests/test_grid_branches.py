@@ -29,7 +29,7 @@ from filsim.orbits.grid_branches import (
 from filsim.orbits.maps import ShapeMap
 from filsim.orbits.search import cycles_dataset
 from filsim.orbits.shooting import CycleResult, periodic_orbit
-from filsim.report.tables import STRAIGHT_ANGLE as TABLE_STRAIGHT_ANGLE
+from filsim.report.table2_entries import STRAIGHT_ANGLE as TABLE_STRAIGHT_ANGLE
 from filsim.scene import Scene
 
 N = 8

@@ -26,7 +26,8 @@ from filsim.report.figures import (
     orbit_figure,
     table2_classes_figure,
 )
-from filsim.report.tables import PAPER_TABLE2, entry_class_counts, write_table2_entries
+from filsim.report.table2_entries import entry_class_counts, write_table2_entries
+from filsim.report.tables import PAPER_TABLE2
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""Table II entry by entry (filsim.report.tables.classify_table2) on a synthetic table.
+"""Table II entry by entry (filsim.report.table2_entries.classify_table2) on a synthetic table.
 
 Cycle files made from the logistic map x -> r x (1 - x) at r = 3.83 (the fixed point
 1 - 1/r, the 3-cycles, a period-2 solve that lands on the fixed point, failed
@@ -18,7 +18,7 @@ from filsim.io import write_dataset
 from filsim.orbits.maps import IteratedMap
 from filsim.orbits.search import cycles_dataset
 from filsim.orbits.shooting import CycleResult, periodic_orbit
-from filsim.report.tables import (
+from filsim.report.table2_entries import (
     CONFIRMED,
     NEAR_RETURN,
     NO_NEAR_RETURN,

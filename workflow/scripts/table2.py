@@ -1,7 +1,8 @@
 """Snakemake adapter: table II from the per-point cycle files, its comparison with the paper
 and every entry classified."""
 
-from filsim.report.tables import write_table2, write_table2_comparison, write_table2_entries
+from filsim.report.table2_entries import write_table2_entries
+from filsim.report.tables import write_table2, write_table2_comparison
 from filsim.workflow import logged
 
 

@@ -43,7 +43,7 @@ from .arclength import ArclengthSettings, Branch, branches_dataset, filament_bra
 from .maps import ShapeMap
 
 # the straight filament: no turning angle above this [rad] (the criterion of
-# filsim.report.tables.classify_table2, which counts the straight fixed point apart)
+# filsim.report.table2_entries.classify_table2, which counts the straight fixed point apart)
 STRAIGHT_ANGLE = 1e-6
 
 # Settings of branches_to_file (the workflow's `cycles.branches`; the schema states

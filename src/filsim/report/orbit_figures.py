@@ -20,7 +20,8 @@ from matplotlib.ticker import NullFormatter  # noqa: E402
 
 
 def _read_entries(entries_csv: str) -> list[dict]:
-    """Rows of ``table2_entries.csv`` (:func:`filsim.report.tables.write_table2_entries`)."""
+    """Rows of ``table2_entries.csv``
+    (:func:`filsim.report.table2_entries.write_table2_entries`)."""
     import csv as _csv
 
     with open(entries_csv) as stream:
@@ -36,8 +37,8 @@ def _read_entries(entries_csv: str) -> list[dict]:
 
 def _entry_style_class(row) -> str:
     """The class an entry is drawn with: a confirmed period 1 split by its shape, as
-    :func:`filsim.report.tables.entry_class_counts` counts it."""
-    from .tables import CONFIRMED
+    :func:`filsim.report.table2_entries.entry_class_counts` counts it."""
+    from .table2_entries import CONFIRMED
 
     name = row["class"]
     if name == CONFIRMED and row["period"] == 1 and row.get("shape"):
@@ -167,7 +168,8 @@ def leading_period_figure(entries_csv: str):
     leading periods agree; x: searched, nothing confirmed.
     """
     from ..orbits.sharkovskii import leading_period
-    from .tables import CONFIRMED, PAPER_TABLE2
+    from .table2_entries import CONFIRMED
+    from .tables import PAPER_TABLE2
 
     rows = _read_entries(entries_csv)
     paper = {key: list(value[0]) for key, value in PAPER_TABLE2.items()}

@@ -21,7 +21,7 @@ from ..ledger import (
     g,
     parse_bool,
 )
-from ..tables import CONFIRM_RESIDUAL
+from ..table2_entries import CONFIRM_RESIDUAL
 from .phases import _same, _span, _usable, phase_labels, run_conditions
 from .registry import claim
 

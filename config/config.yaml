@@ -269,6 +269,11 @@ cycles:
     min_step: 1.25e-4
     max_iter: 30
     floquet: 6
+  straight:               # results/straight/sigma{sigma}/mubar{mubar}.nc: the straight chain, a
+    orientations: 8       # fixed point at every orientation psi, at psi = k pi / 8 (about 20 s of
+    rtol: 1.0e-12         # CPU per cell at N = 256), with its multipliers (Arnoldi, n_eig) for
+    method: ndf           # table II's period-1 entries; the NDF's steps frozen, so that its
+    n_eig: 6              # tangent is the map's exact derivative
   branches:               # results/branches/sigma{sigma}.nc: every period-1 orbit converged at the
                           # smallest mubar of a column, followed up it by pseudo-arclength in
                           # ln mubar (the straight fixed point is skipped: a family over the

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from cf_checks import assert_cf_attributes
 
 from filsim.orbits.maps import ShapeMap
 from filsim.orbits.straight import (
@@ -82,3 +83,38 @@ def test_bad_input():
         straight_multipliers(_map(), [])
     with pytest.raises(ValueError, match="n_eig"):
         straight_multipliers(_map(), [0.0], n_eig=1)
+
+
+def test_cell_file_from_a_run(tmp_path):
+    # the workflow's `straight` rule on a short run of 8 beads: the file states every
+    # orientation with its counters, and its summary for table II agrees with them
+    from filsim.io import read_dataset, run_to_dataset, write_dataset
+    from filsim.orbits.straight import straight_summary, straight_to_file
+    from filsim.simulate import simulate
+
+    scene = _map(mubar=3.35e4).scene.replace({"record.periods": 1})
+    run = write_dataset(run_to_dataset(simulate(scene)), tmp_path / "run.nc")
+    ds = straight_to_file(run, {"orientations": 4, "rtol": 1e-10}, tmp_path / "s.nc")
+    back = read_dataset(tmp_path / "s.nc")
+    np.testing.assert_allclose(back["psi"].values, np.arange(4) * np.pi / 4)
+    assert back.attrs["straight.param.rtol"] == 1e-10
+    assert back.attrs["integrator.method"] == "ndf"
+    assert back.attrs["straight.n_orientations"] == 4
+    n = int(back.attrs["straight.n_stable"] + back.attrs["straight.n_unstable"])
+    assert n + back.attrs["straight.n_not_held"] == 4
+    assert back["held"].values.all()
+    assert_cf_attributes(back)
+    family = back["family_multiplier_real"].values + 1j * back["family_multiplier_imag"].values
+    assert np.all(np.abs(family - 1.0) <= 1e-6)
+    # flow-aligned: no strain on the chain, so its bonds stay at rest length
+    assert back["bond_stretch_max"].values[0] <= 1e-12 < back["bond_stretch_max"].values[1]
+    assert back["stable"].values[0] == 1
+    summary = straight_summary(back)
+    assert summary["stable"] == "yes" and summary["held"]
+    assert summary["straight"].startswith(f"stable at {back.attrs['straight.n_stable']} of 4")
+    assert summary["multipliers"].size == back.sizes["multiplier"] - 1
+    assert np.max(np.abs(summary["multipliers"])) == pytest.approx(float(ds["leading"][0]))
+    with pytest.raises(ValueError, match="unknown straight settings"):
+        straight_to_file(run, {"orientation": 4}, tmp_path / "x.nc")
+    with pytest.raises(ValueError, match="orientations"):
+        straight_to_file(run, {"orientations": 0}, tmp_path / "x.nc")

@@ -18,6 +18,7 @@ from filsim.io import write_dataset
 from filsim.orbits.maps import IteratedMap
 from filsim.orbits.search import cycles_dataset
 from filsim.orbits.shooting import CycleResult, periodic_orbit
+from filsim.orbits.straight import StraightPoint, straight_dataset
 from filsim.report.table2_entries import (
     CONFIRMED,
     NEAR_RETURN,
@@ -145,3 +146,82 @@ def test_class_counts_and_the_written_tables(files, tmp_path):
     tex = out[1].read_text()
     assert "FlexibleFilament" in tex and tex.count(r"\\") == 1 + len(rows)
     assert out[2].read_text().splitlines()[0] == "class,paper,new"
+
+
+def straight_file(tmp_path, name, mubar, sigma, leading, held=True):
+    """A cell's straight fixed point at orientations k pi / len(leading): multipliers
+    (family's 1, then ``leading``), held or not at every orientation."""
+    points = []
+    for k, lead in enumerate(leading):
+        psi = k * np.pi / len(leading)
+        mult = np.array([1.0 + 1e-9, lead, 0.1 * lead], np.complex128)
+        order = np.argsort(-np.abs(mult), kind="stable")
+        points.append(
+            StraightPoint(
+                psi=psi,
+                state=np.concatenate([np.zeros(2), np.ones(3), [psi]]),
+                residual=1e-12 if held else 1e-3,
+                multipliers=mult[order],
+                family=int(np.flatnonzero(order == 0)[0]),
+                leading=float(lead),
+                held=held,
+            )
+        )
+    ds = straight_dataset(points, 4, {"derived.mubar": mubar, "flow.sigma": sigma})
+    return write_dataset(ds, tmp_path / f"straight_{name}.nc")
+
+
+@pytest.fixture
+def straight_files(tmp_path):
+    return [
+        straight_file(tmp_path, "a", 1.67e6, 1.0, [0.9, 3.0, 5.0, 2.0]),
+        straight_file(tmp_path, "b", 3.35e4, 1.0, [0.5, 0.8, 1.5, 0.7]),
+        straight_file(tmp_path, "c", 3.35e4, 0.75, [0.5, 0.6, 0.7, 0.6]),
+        straight_file(tmp_path, "d", 4.47e4, 0.75, [0.5, 2.0, 2.0, 2.0]),
+        # the straight chain not held over a period anywhere: no match
+        straight_file(tmp_path, "e", 4.47e4, 1.0, [0.5, 2.0, 2.0, 2.0], held=False),
+    ]
+
+
+def test_the_straight_fixed_point_confirms_period_one_apart_from_buckled_orbits(
+    files, straight_files, tmp_path
+):
+    rows = by_key(classify_table2(files, 3, straight_files))
+    # no period-1 orbit of residual 1e-9 from the search; the straight chain is one
+    loose = rows[(3.35e4, 1.0, 1)]
+    assert (loose["class"], loose["shape"], loose["stable"]) == (CONFIRMED, "straight", "yes")
+    assert loose["residual"] == 1e-12
+    assert (
+        loose["straight"]
+        == "stable at 3 of 4 orientations (leading 0.5 to 0.8); unstable at 1 (leading up to 1.5)"
+    )
+    # the flow-aligned chain's multipliers, without the family's
+    assert loose["multipliers"] == "0.5 0.05"
+    assert "search: no closest return recorded" in loose["evidence"]
+    # a buckled orbit confirmed by the search stays the match; the straight is stated
+    buckled = rows[(4.47e4, 0.75, 1)]
+    assert (buckled["class"], buckled["shape"]) == (CONFIRMED, "buckled")
+    assert buckled["straight"].startswith("stable at 1 of 4") and "up to 2" in buckled["straight"]
+    # not held anywhere: the search's class stands
+    assert rows[(4.47e4, 1.0, 1)]["class"] == NOT_SEARCHED
+    assert rows[(4.47e4, 1.0, 1)]["straight"] == "not held at 4"
+    # only period 1 gets the straight fixed point
+    assert (
+        rows[(1.67e6, 1.0, 4)]["straight"] == "" and rows[(1.67e6, 1.0, 4)]["class"] == NEAR_RETURN
+    )
+    out = [tmp_path / n for n in ("entries.csv", "entries.tex", "classes.csv")]
+    counts = {
+        c["class"]: (c["paper"], c["new"])
+        for c in entry_class_counts(write_table2_entries(files, *out, 3, straight_files))
+    }
+    assert counts[f"{CONFIRMED}, straight fixed point"] == (2, 0)
+    assert counts[f"{CONFIRMED}, buckled"] == (1, 0)
+    assert counts[NEAR_RETURN] == (1, 0)  # the loose period-1 solve is now confirmed
+    assert "straight" in out[0].read_text().splitlines()[0].split(",")
+
+
+def test_a_cell_without_its_straight_file_is_an_error(files, straight_files):
+    with pytest.raises(
+        ValueError, match="no straight fixed point file for mubar 44700, sigma 0.75"
+    ):
+        classify_table2(files, 3, straight_files[:3])

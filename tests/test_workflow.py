@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import importlib.util
 import os
 import re
@@ -353,6 +354,16 @@ def test_smoke_workflow_end_to_end(tmp_path):
     provenance = yaml.safe_load((published / "provenance.yaml").read_text())
     assert provenance["configfiles"] == ["config/config.yaml", "config/smoke.yaml"]
     assert provenance["config"]["grid"] == smoke_config()["grid"]
+    # every cell's straight fixed point, and table II's period 1 stating it
+    for path in sorted((project / "results" / "straight").glob("sigma*/mubar*.nc")):
+        ds = xr.open_dataset(path)
+        assert_cf_attributes(ds)
+        assert ds.sizes["orientation"] == 8 and bool(ds["held"].values[0])
+        ds.close()
+    with open(project / "results" / "tables" / "table2_entries.csv") as fh:
+        period_one = [r for r in csv.DictReader(fh) if r["period"] == "1"]
+    assert period_one and all(r["straight"] for r in period_one)
+    assert len(list((project / "results" / "straight").glob("sigma*/mubar*.nc"))) == 2
     _check_claims_ledger(project / "results")
     # the report renders every figure with its caption, and the ledger
     _run(["--report", "results/report.html", "--configfile", "config/smoke.yaml"], project)
@@ -381,6 +392,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "bifurcation_figure": 1,
         "table1": 1,
         "cycles": 1,
+        "straight": 1,
         "table2": 1,
         "leading_period_figure": 1,
         "claims": 1,

@@ -22,10 +22,36 @@ rule cycles:
         "../scripts/cycles.py"
 
 
+# The straight fixed point of each cell (table II's period 1 counts it apart from
+# buckled period-1 orbits).
+rule straight:
+    input:
+        "results/runs/sigma{sigma}/mubar{mubar}.nc",
+    output:
+        "results/straight/sigma{sigma}/mubar{mubar}.nc",
+    log:
+        "results/logs/straight/sigma{sigma}/mubar{mubar}.log",
+    benchmark:
+        "results/benchmarks/straight/sigma{sigma}/mubar{mubar}.tsv"
+    conda:
+        "../envs/filsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=60,
+    params:
+        straight=canonical(config["cycles"].get("straight", {})),
+    script:
+        "../scripts/straight.py"
+
+
 rule table2:
     input:
-        expand(
+        cycles=expand(
             "results/cycles/sigma{sigma}/mubar{mubar}.nc", sigma=SIGMAS, mubar=MUBARS
+        ),
+        straight=expand(
+            "results/straight/sigma{sigma}/mubar{mubar}.nc", sigma=SIGMAS, mubar=MUBARS
         ),
     output:
         csv="results/tables/table2_cycles.csv",

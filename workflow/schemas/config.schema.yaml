@@ -418,6 +418,19 @@ properties:
           max_iter: {type: integer, minimum: 1, default: 20}
           floquet: {type: integer, minimum: 0, default: 4}
           steps_per_period: {type: integer, minimum: 1, default: 1}
+      straight:
+        description: >
+          the straight fixed point of every grid cell at evenly spaced orientations, with its
+          Floquet multipliers, for table II's period-1 entries
+          (filsim.orbits.straight.straight_to_file; its STRAIGHT_DEFAULTS holds the same defaults)
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          orientations: {type: integer, minimum: 1, default: 8}
+          rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-12}
+          method: {type: string, enum: [ndf], default: ndf}
+          n_eig: {type: integer, minimum: 2, default: 6}
       branches:
         description: >
           every period-1 orbit converged at the smallest mubar of each sigma column followed up

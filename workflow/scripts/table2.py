@@ -8,16 +8,18 @@ from filsim.workflow import logged
 
 def main(inputs, params, output, log):
     with logged(log, output):
-        write_table2(list(inputs), output.csv, output.tex)
-        rows = write_table2_comparison(list(inputs), output.comparison, int(params.p_max))
+        cycles = list(inputs.cycles)
+        write_table2(cycles, output.csv, output.tex)
+        rows = write_table2_comparison(cycles, output.comparison, int(params.p_max))
         for row in rows:
             print(row)
         write_table2_entries(
-            list(inputs),
+            cycles,
             output.entries,
             output.entries_tex,
             output.entry_classes,
             int(params.p_max),
+            straight_files=list(inputs.straight),
         )
 
 

@@ -13,14 +13,20 @@ has multiplier 1 at every ``psi``. The other multipliers depend on ``psi``.
   the buckling threshold its bending modes grow.
 
 So the family is stable only where every orientation is; :func:`straight_multipliers`
-measures this at chosen orientations.
+measures this at chosen orientations, and :func:`straight_to_file` at evenly spaced
+orientations of one grid cell (the workflow's ``straight`` rule), summed up for
+table II by :func:`straight_summary`.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
+import xarray as xr
 
 from .shooting import floquet_multipliers
 
@@ -49,11 +55,24 @@ class StraightPoint:
     family: int
     leading: float
     held: bool
+    iterations: int = 0
+    cpu_time_s: float = 0.0
 
     @property
     def stable(self) -> bool:
         """Every multiplier but the family's inside the unit circle, and the state held."""
         return self.held and self.leading < 1.0
+
+
+# Settings of straight_to_file (the workflow's `cycles.straight`; the schema states the
+# same defaults): orientations psi = k pi / orientations, k < orientations (the rotation
+# by pi is a symmetry); the map integrated by `method` at rtol = atol = `rtol`
+STRAIGHT_DEFAULTS: dict[str, Any] = {
+    "orientations": 8,
+    "rtol": 1.0e-12,
+    "method": "ndf",
+    "n_eig": 6,
+}
 
 
 def straight_state(fmap, psi: float) -> np.ndarray:
@@ -100,9 +119,10 @@ def straight_multipliers(fmap, orientations, n_eig: int = 6) -> list[StraightPoi
         raise ValueError(f"`n_eig` must be at least 2 (the family's and one more), got {n_eig}")
     points = []
     for psi in psis:
+        cpu = time.process_time()
         # anchors of another orientation are of no use to this one
         fmap.book.clear()
-        z, _ = straight_fixed_point(fmap, psi)
+        z, iterations = straight_fixed_point(fmap, psi)
         residual = float(np.linalg.norm(fmap.step(z, 1) - z) / np.linalg.norm(z))
         mult = floquet_multipliers(fmap, [z], [1], n_eig=int(n_eig))
         family = int(np.argmin(np.abs(mult - 1.0)))
@@ -116,6 +136,175 @@ def straight_multipliers(fmap, orientations, n_eig: int = 6) -> list[StraightPoi
                 family=family,
                 leading=float(others.max()),
                 held=residual <= HELD_RESIDUAL,
+                iterations=iterations,
+                cpu_time_s=time.process_time() - cpu,
             )
         )
     return points
+
+
+def straight_dataset(points: list[StraightPoint], n_beads: int, attrs=None) -> xr.Dataset:
+    """The straight fixed point at each orientation of one cell, as a dataset.
+
+    Per orientation (dimension ``orientation``, coordinate ``psi`` [rad]):
+    ``residual``, ``held``, ``stable``, ``leading`` (largest modulus but the family's),
+    ``family_multiplier_real/_imag``, ``floquet_real/_imag`` (dimension
+    ``multiplier``, by decreasing modulus), ``bond_stretch_max`` (largest ``|l/a - 1|``
+    of the fixed point), ``iterations`` and ``cpu_time_s``; attributes ``straight.*``
+    count the stable, unstable and not held orientations.
+    """
+    from ..io import complete_cf, file_attrs
+
+    width = max((pt.multipliers.size for pt in points), default=0)
+    mult = np.full((len(points), width), np.nan + 0j)
+    for k, pt in enumerate(points):
+        mult[k, : pt.multipliers.size] = pt.multipliers
+    family = np.array([pt.multipliers[pt.family] for pt in points], dtype=np.complex128)
+    bonds = slice(int(n_beads) - 2, 2 * int(n_beads) - 3)
+    stretch = [float(np.max(np.abs(pt.state[bonds] - 1.0))) for pt in points]
+    ds = xr.Dataset(
+        {
+            "residual": ("orientation", [pt.residual for pt in points]),
+            "held": ("orientation", np.array([pt.held for pt in points], dtype=np.int8)),
+            "stable": ("orientation", np.array([pt.stable for pt in points], dtype=np.int8)),
+            "leading": ("orientation", [pt.leading for pt in points]),
+            "family_multiplier_real": ("orientation", family.real),
+            "family_multiplier_imag": ("orientation", family.imag),
+            "floquet_real": (("orientation", "multiplier"), mult.real),
+            "floquet_imag": (("orientation", "multiplier"), mult.imag),
+            "bond_stretch_max": ("orientation", stretch),
+            "iterations": ("orientation", np.array([pt.iterations for pt in points], np.int32)),
+            "cpu_time_s": ("orientation", [pt.cpu_time_s for pt in points]),
+        },
+        coords={"psi": ("orientation", [pt.psi for pt in points])},
+        attrs=dict(attrs or {}),
+    )
+    held = ds["held"].values.astype(bool)
+    stable = ds["stable"].values.astype(bool)
+    ds.attrs.update(
+        {
+            "straight.n_orientations": len(points),
+            "straight.n_stable": int(np.sum(stable)),
+            "straight.n_unstable": int(np.sum(held & ~stable)),
+            "straight.n_not_held": int(np.sum(~held)),
+            "straight.held_residual": HELD_RESIDUAL,
+            **file_attrs(
+                "filsim straight fixed point of one grid cell",
+                "The straight filament, a fixed point of the period map at every orientation "
+                "psi, with its Floquet multipliers at evenly spaced orientations; the family's "
+                "multiplier (the one closest to 1) is left out of its stability.",
+            ),
+        }
+    )
+    units = {"psi": "rad", "cpu_time_s": "s"}
+    for name, unit in units.items():
+        ds[name].attrs["units"] = unit
+    return complete_cf(
+        ds,
+        {
+            "psi": "orientation of the chain from the flow direction x",
+            "residual": "relative residual |P(z) - z| / |z| after one period",
+            "held": f"residual <= {HELD_RESIDUAL:g}: the multipliers are the straight state's",
+            "stable": "held, and every multiplier but the family's inside the unit circle",
+            "leading": "largest modulus of the multipliers but the family's",
+            "family_multiplier_real": "the family's multiplier (closest to 1), real part",
+            "family_multiplier_imag": "the family's multiplier, imaginary part",
+            "floquet_real": "Floquet multipliers by decreasing modulus, real part",
+            "floquet_imag": "Floquet multipliers, imaginary part",
+            "bond_stretch_max": "largest |l/a - 1| of the fixed point's bonds",
+            "iterations": "period maps of the bond lengths' fixed-point iteration",
+            "cpu_time_s": "CPU time of the orientation",
+        },
+    )
+
+
+def straight_to_file(run_file, params: dict[str, Any], output, progress=None) -> xr.Dataset:
+    """The straight fixed point of a grid cell (its run's scene), written to ``output``.
+
+    ``params``: :data:`STRAIGHT_DEFAULTS`. The map is the period map with the NDF's
+    steps frozen (its tangent the exact derivative), integrated at ``rtol``.
+    """
+    from ..io import attr_value, read_run, scene_attrs, scene_from_dataset, write_dataset
+    from .maps import ShapeMap
+
+    unknown = sorted(set(params) - set(STRAIGHT_DEFAULTS))
+    if unknown:
+        raise ValueError(
+            f"unknown straight settings {unknown}; allowed: {sorted(STRAIGHT_DEFAULTS)}"
+        )
+    p = STRAIGHT_DEFAULTS | dict(params)
+    count = int(p["orientations"])
+    if count < 1:
+        raise ValueError(f"`orientations` must be at least 1, got {p['orientations']!r}")
+    if not float(p["rtol"]) > 0:
+        raise ValueError(f"`rtol` must be positive, got {p['rtol']!r}")
+    say = progress or (lambda line: None)
+    wall = time.perf_counter()
+    scene = scene_from_dataset(read_run(run_file)).replace(
+        {
+            "integrator.rtol": float(p["rtol"]),
+            "integrator.atol": float(p["rtol"]),
+            "integrator.method": str(p["method"]),
+        }
+    )
+    fmap = ShapeMap(scene, jvp_method="tangent", steps_per_period=1, frozen_steps=True)
+    points = []
+    for k in range(count):
+        (pt,) = straight_multipliers(fmap, [k * np.pi / count], n_eig=int(p["n_eig"]))
+        verdict = "stable" if pt.stable else ("unstable" if pt.held else "not held")
+        family = abs(pt.multipliers[pt.family])
+        say(
+            f"psi {pt.psi:.4f}: residual {pt.residual:.1e}, family {family:.8f}, "
+            f"leading {pt.leading:.4g}, {verdict} ({pt.cpu_time_s:.1f} s)"
+        )
+        points.append(pt)
+    attrs = scene_attrs(scene)
+    attrs.update({f"straight.param.{k}": attr_value(v) for k, v in p.items()})
+    attrs["run_file"] = str(run_file)
+    attrs["straight.wall_time_s"] = time.perf_counter() - wall
+    ds = straight_dataset(points, fmap.n_beads, attrs)
+    write_dataset(ds, Path(output))
+    return ds
+
+
+def straight_summary(ds) -> dict[str, Any]:
+    """A cell's straight fixed point in words for table II (a dataset of
+    :func:`straight_dataset`): ``straight`` (stable and unstable orientations, with the
+    leading multipliers), ``stable`` (``yes`` where it is stable at some orientation),
+    ``residual`` (the smallest of the held orientations'), ``held`` (at some orientation)
+    and ``multipliers`` (the flow-aligned chain's, the orientation nearest ``psi = 0``,
+    without the family's)."""
+    psi = ds["psi"].values
+    held = ds["held"].values.astype(bool)
+    stable = ds["stable"].values.astype(bool)
+    leading = ds["leading"].values
+    count = psi.size
+    parts = []
+    if stable.any():
+        parts.append(
+            f"stable at {int(stable.sum())} of {count} orientations "
+            f"(leading {leading[stable].min():.4g} to {leading[stable].max():.4g})"
+        )
+    unstable = held & ~stable
+    if unstable.any():
+        parts.append(
+            f"unstable at {int(unstable.sum())} (leading up to {leading[unstable].max():.4g})"
+        )
+    if (~held).any():
+        parts.append(f"not held at {int((~held).sum())}")
+    residual = ds["residual"].values[held]
+    aligned = int(np.argmin(np.abs(np.angle(np.exp(2j * psi)))))
+    mult = ds["floquet_real"].values[aligned] + 1j * ds["floquet_imag"].values[aligned]
+    mult = mult[np.isfinite(mult)]
+    family = complex(
+        ds["family_multiplier_real"].values[aligned], ds["family_multiplier_imag"].values[aligned]
+    )
+    if mult.size:
+        mult = np.delete(mult, int(np.argmin(np.abs(mult - family))))
+    return {
+        "multipliers": mult,
+        "straight": "; ".join(parts),
+        "stable": "yes" if stable.any() else "no",
+        "residual": float(residual.min()) if residual.size else float("nan"),
+        "held": bool(held.any()),
+    }

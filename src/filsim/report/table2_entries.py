@@ -176,7 +176,7 @@ def _classify(ds, period: int, p_max: int, returns) -> dict:
     return entry
 
 
-def classify_table2(cycle_files, p_max: int) -> list[dict]:
+def classify_table2(cycle_files, p_max: int, straight_files=()) -> list[dict]:
     """Every entry of table II classified, one row per (mubar, sigma, period).
 
     The entries are the periods the paper lists at each cell and the periods
@@ -204,9 +204,22 @@ def classify_table2(cycle_files, p_max: int) -> list[dict]:
     A near return's or a searched entry's evidence has its best failed
     residual, and the leading multipliers there where the search computed
     them (``near_miss_floquet``; column ``multipliers``).
-    """
-    from ..io import read_dataset
 
+    ``straight_files``: the cells' straight fixed points
+    (:func:`filsim.orbits.straight.straight_to_file`). A period-1 entry then states
+    them (column ``straight``), and one that no buckled period-1 orbit confirmed is
+    ``confirmed`` by the straight fixed point (shape ``straight``) wherever the
+    straight chain held over a period at some orientation, its stability that of
+    any orientation, its multipliers the flow-aligned chain's; the search's
+    evidence stays in ``evidence``.
+    """
+    from ..io import grid_point, read_dataset
+    from ..orbits.straight import straight_summary
+
+    straight = {}
+    for path in straight_files:
+        ds = read_dataset(path)
+        straight[grid_point(ds)] = straight_summary(ds)
     rows = []
     for path in cycle_files:
         ds = read_dataset(path)
@@ -226,9 +239,40 @@ def classify_table2(cycle_files, p_max: int) -> list[dict]:
                 "paper_star": int(bool(cell and cell[1])),
             }
             row.update(_classify(ds, int(period), p_max, returns))
+            row["straight"] = ""
+            if period == 1 and straight:
+                _with_straight(row, _straight_of(straight, mubar, sigma))
             rows.append(row)
     rows.sort(key=lambda r: (r["mubar"], r["sigma"], r["period"]))
     return rows
+
+
+def _straight_of(straight: dict, mubar: float, sigma: float) -> dict:
+    for (mu, sg), summary in straight.items():
+        if abs(mu - mubar) <= 1e-6 * mu and abs(sg - sigma) <= 1e-9:
+            return summary
+    raise ValueError(f"no straight fixed point file for mubar {mubar:g}, sigma {sigma:g}")
+
+
+def _with_straight(row: dict, summary: dict) -> None:
+    """A period-1 entry with the straight fixed point's evidence (:func:`classify_table2`)."""
+    row["straight"] = summary["straight"]
+    if row["class"] == CONFIRMED or not summary["held"]:
+        return
+    searched = row["evidence"]
+    row.update(
+        {
+            "class": CONFIRMED,
+            "shape": "straight",
+            "residual": summary["residual"],
+            "multipliers": _fmt_multipliers(summary["multipliers"]),
+            "stable": summary["stable"],
+            "evidence": (
+                f"straight fixed point, residual {summary['residual']:.1e}: "
+                f"{summary['straight']}; search: {searched}"
+            ),
+        }
+    )
 
 
 def entry_class_counts(rows) -> list[dict]:
@@ -260,13 +304,15 @@ def entry_class_counts(rows) -> list[dict]:
 ENTRY_FIELDS = (
     "mubar", "sigma", "period", "in_paper", "paper_star", "class", "shape", "residual",
     "multipliers", "stable", "converged_to", "closest_return", "best_failed_residual",
-    "attempts", "evidence",
+    "attempts", "straight", "evidence",
 )  # fmt: skip
 
 
-def write_table2_entries(cycle_files, csv_path, tex_path, counts_path, p_max: int) -> list[dict]:
+def write_table2_entries(
+    cycle_files, csv_path, tex_path, counts_path, p_max: int, straight_files=()
+) -> list[dict]:
     """Write :func:`classify_table2` as CSV and LaTeX, and the class counts as CSV."""
-    rows = classify_table2(cycle_files, p_max)
+    rows = classify_table2(cycle_files, p_max, straight_files)
     _atomic_csv(csv_path, rows, list(ENTRY_FIELDS), "{:.3g}")
     counts = entry_class_counts(rows)
     _atomic_csv(counts_path, counts, ["class", "paper", "new"])

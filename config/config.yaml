@@ -290,6 +290,9 @@ cycles:
     max_step: 0.1
     locate_tol: 1.0e-3    # bisection of a bifurcation (arclength)
     switch_doublings: 1   # follow the doubled branch of a period doubling
+    rms_state: true       # the orbit's part of a step by its RMS over the 4 x 510 unknowns: in
+                          # the Euclidean norm a step of 0.1 moved mubar by 0.3 % at sigma 0.75,
+                          # mubar 9.57e4 (|dz / d ln mubar| about 30)
 
 # Local vs non-local (Rotne-Prager) drag at a few points (the paper's comparison).
 drag_comparison:

@@ -19,6 +19,7 @@ wide (|d lambda/ds| <= 1); a fold's bracket is quadratic in the arclength step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -26,12 +27,13 @@ import pytest
 from numpy.polynomial import Polynomial
 
 from filsim.io import read_dataset, write_dataset
-from filsim.orbits.arclength import ArclengthSettings, branches_dataset, follow_branches
+from filsim.orbits.arclength import ArclengthSettings, follow_branches
 from filsim.orbits.bifurcations import (
     FOLD,
     PERIOD_DOUBLING,
     TORUS,
 )
+from filsim.orbits.branch_data import branches_dataset
 from filsim.orbits.maps import IteratedMap
 
 LOCATE = 1e-6
@@ -227,3 +229,50 @@ def test_branches_dataset_round_trip(tmp_path):
 def test_no_orbit_at_the_start_is_reported():
     (branch,) = follow_branches(logistic, np.array([0.5]), 3, 3.82)
     assert not branch.points and "no period-3 orbit at the start" in branch.message
+
+
+def copies_of_cubic(n: int):
+    """n uncoupled copies of the cubic map: the same branch, in n unknowns."""
+
+    def at(r):
+        return IteratedMap(lambda x: x + r + x**2 - x**3, lambda x, v: (1 + 2 * x - 3 * x**2) * v)
+
+    return at
+
+
+def test_rms_state_makes_the_steps_independent_of_the_number_of_unknowns():
+    """n copies of the cubic's fixed point all move together: with the RMS norm the
+    arclength sees one copy, so the branch is point for point that of the scalar map,
+    its folds located alike; with the Euclidean norm each unknown weighs in and the same
+    stretch of branch takes more points."""
+    x0, n = -0.3, 64
+    settings = ArclengthSettings(bounds=(-0.5, 0.5), locate_tol=LOCATE, rms_state=True)
+    (one,) = follow_branches(cubic, np.array([x0]), 1, x0**3 - x0**2, settings=settings)
+    (many,) = follow_branches(
+        copies_of_cubic(n), np.full(n, x0), 1, x0**3 - x0**2, settings=settings
+    )
+    assert len(many.points) == len(one.points)
+    r_one = np.array([p.parameter for p in one.points])
+    r_many = np.array([p.parameter for p in many.points])
+    np.testing.assert_allclose(r_many, r_one, rtol=0, atol=1e-9)
+    x = np.array([p.orbit[0] for p in many.points])
+    assert np.abs(x - x[:, :1]).max() < 1e-9  # the copies stay together
+    assert np.abs(r_many - (x[:, 0] ** 3 - x[:, 0] ** 2)).max() < 1e-11
+
+    # the folds (the n multipliers cross together, so only the slope's sign is generic)
+    def folds(branch):
+        return [b for b in branch.bifurcations if b.kind == FOLD]
+
+    assert len(folds(many)) == len(folds(one)) == 2
+    for a, b in zip(folds(many), folds(one), strict=True):
+        assert a.parameter == pytest.approx(b.parameter, abs=1e-8)
+        low, high = a.parameter_bracket
+        assert high - low <= LOCATE**1.5
+    # the residual stays relative to |(X, p)|, not to the weighted unknowns
+    assert max(p.residual for p in many.points) <= settings.tol
+    euclid = dataclasses.replace(settings, rms_state=False)
+    (plain,) = follow_branches(
+        copies_of_cubic(n), np.full(n, x0), 1, x0**3 - x0**2, settings=euclid
+    )
+    assert len(folds(plain)) == 2
+    assert len(plain.points) > 2 * len(one.points)

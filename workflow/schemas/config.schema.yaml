@@ -461,6 +461,12 @@ properties:
             type: [string, "null"]
             enum: [ndf, null]
             default: null
+          rms_state:
+            description: >
+              the orbit's part of the arclength by its root mean square over the shooting
+              unknowns (filsim.orbits.arclength.ArclengthSettings.rms_state)
+            type: boolean
+            default: false
   drag_comparison:
     description: local vs Rotne-Prager drag at a few points (filsim.studies.drag.drag_comparison_to_file)
     type: object

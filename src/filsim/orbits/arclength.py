@@ -48,7 +48,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -102,9 +102,13 @@ class Branch:
 
 
 class _OrbitEquations:
-    """``F(X, p)`` of multiple shooting, its derivatives and dense Jacobians."""
+    """``F(X, p)`` of multiple shooting, its derivatives and dense Jacobians.
 
-    def __init__(self, map_at, segments, size, scale, noise):
+    The unknowns are ``Y = (w X, p)``: with ``weight`` ``w`` below 1 the arclength
+    weighs the orbit's unknowns less against the parameter (``ArclengthSettings.rms_state``).
+    """
+
+    def __init__(self, map_at, segments, size, scale, noise, weight=1.0):
         self.map_at = map_at
         self.segments = [int(q) for q in segments]
         self.starts = segment_starts(self.segments)
@@ -112,6 +116,7 @@ class _OrbitEquations:
         self.size = int(size)
         self.scale = float(scale)
         self.noise = float(noise)
+        self.weight = float(weight)
         self._maps: dict[float, object] = {}
         self._fp_key: bytes | None = None
         self._fp: np.ndarray | None = None
@@ -128,7 +133,16 @@ class _OrbitEquations:
         return self._maps[key]
 
     def split(self, y):
-        return y[:-1].reshape(self.m, self.size), float(y[-1])
+        """``(X, p)`` of ``Y``."""
+        return y[:-1].reshape(self.m, self.size) / self.weight, float(y[-1])
+
+    def y_from(self, x, p: float) -> np.ndarray:
+        """``Y`` of the shooting points ``x`` (m, n) and the scaled parameter ``p``."""
+        return np.concatenate([self.weight * np.asarray(x, dtype=np.float64).ravel(), [p]])
+
+    def plain_norm(self, y) -> float:
+        """``|(X, p)|``, the norm that a relative residual refers to, whatever the weight."""
+        return math.hypot(float(np.linalg.norm(y[:-1])) / self.weight, float(y[-1]))
 
     def residual(self, y) -> np.ndarray:
         x, p = self.split(y)
@@ -153,7 +167,7 @@ class _OrbitEquations:
         """``F_X v_X + F_p v_p``."""
         x, p = self.split(y)
         f = self.fmap(p)
-        vx = v[:-1].reshape(self.m, self.size)
+        vx = v[:-1].reshape(self.m, self.size) / self.weight
         self.n_jvp += self.m
         rows = [
             np.asarray(f.jvp(x[k], vx[k], self.segments[k], start=int(self.starts[k])))
@@ -184,6 +198,7 @@ class _OrbitEquations:
             a[k * n : (k + 1) * n, k * n : (k + 1) * n] = blocks[k]
             nxt = (k + 1) % m
             a[k * n : (k + 1) * n, nxt * n : (nxt + 1) * n] -= np.eye(n)
+        a[:, :-1] /= self.weight
         a[:, -1] = self.parameter_derivative(y)
         return a
 
@@ -226,7 +241,10 @@ class ArclengthSettings:
     tol, max_iter: the corrector's relative residual and iterations.
     locate_tol: arclength width to which a bifurcation is bisected.
     max_points: points per branch at most. bounds: ``(low, high)`` of
-    ``lambda``; the branch ends at the first point outside.
+    ``lambda``; the branch ends at the first point outside. rms_state: measure the
+    orbit's part of the arclength by its root mean square over the ``m n`` shooting
+    unknowns instead of its Euclidean norm (weight ``1 / sqrt(m n)``), so that a step
+    in the parameter does not shrink as ``sqrt(m n)`` where the orbit changes with it.
     """
 
     step: float = 0.02
@@ -240,6 +258,11 @@ class ArclengthSettings:
     locate_tol: float = 1e-6
     max_points: int = 500
     bounds: tuple[float, float] = (-math.inf, math.inf)
+    rms_state: bool = False
+
+    def weight(self, n_unknowns: int) -> float:
+        """The weight of the orbit's unknowns in the arclength."""
+        return 1.0 / math.sqrt(n_unknowns) if self.rms_state else 1.0
 
 
 class _Follower:
@@ -262,14 +285,17 @@ class _Follower:
         def jvp(y, v):
             return np.concatenate([eq.jvp(y, v), [normal @ v]])
 
-        return newton_krylov_hookstep(
+        # the tolerance is relative to |(X, p)|, not to the weighted |Y|
+        res = newton_krylov_hookstep(
             residual,
             y_pred,
             jvp=jvp,
-            tol=self.settings.tol,
+            tol=self.settings.tol * float(np.linalg.norm(y_pred)) / eq.plain_norm(y_pred),
             max_iter=self.settings.max_iter,
             fd_noise=eq.noise,
         )
+        plain = res.residual_norm / max(eq.plain_norm(res.x), 1e-300)
+        return dataclasses.replace(res, relative_residual=plain)
 
     def record(self, y, previous_tangent, arclength, residual, n_iter) -> BranchPoint:
         eq = self.eq
@@ -293,7 +319,7 @@ class _Follower:
         )
 
     def y_of(self, point: BranchPoint) -> np.ndarray:
-        return np.concatenate([point.shooting_points.ravel(), [point.parameter / self.eq.scale]])
+        return self.eq.y_from(point.shooting_points, point.parameter / self.eq.scale)
 
     def step_from(self, point: BranchPoint, h: float):
         """The point a step ``h`` along ``point``'s tangent, or ``(None, why)``."""
@@ -473,9 +499,10 @@ def follow_branches(
         branch.message = f"no period-{period} orbit at the start: {first.message}"
         return [branch]
     size = first.shooting_points.shape[1]
-    eq = _OrbitEquations(map_at, segments, size, scale, getattr(fmap, "fd_noise", EPS))
+    weight = settings.weight(len(segments) * size)
+    eq = _OrbitEquations(map_at, segments, size, scale, getattr(fmap, "fd_noise", EPS), weight)
     follower = _Follower(eq, period, settings, measure, say)
-    y = np.concatenate([first.shooting_points.ravel(), [float(start) / scale]])
+    y = eq.y_from(first.shooting_points, float(start) / scale)
     along = np.zeros(y.size)
     along[-1] = 1.0 if direction >= 0 else -1.0
     point = follower.record(y, along, 0.0, first.residual_norm, first.n_iter)
@@ -518,12 +545,15 @@ def _switch(map_at, branch, bif, index, scale, settings, measure, say, amplitude
     direction = np.concatenate([*chain, *[-c for c in chain], [0.0]])
     direction /= np.linalg.norm(direction)
     noise = getattr(map_at(point.parameter), "fd_noise", EPS)
-    eq = _OrbitEquations(map_at, segments, size, scale, noise)
+    eq = _OrbitEquations(
+        map_at, segments, size, scale, noise, settings.weight(len(segments) * size)
+    )
     follower = _Follower(eq, doubled.period, settings, measure, say)
-    base = np.concatenate([point.shooting_points.ravel()] * 2 + [[point.parameter / scale]])
+    base = eq.y_from(np.concatenate([point.shooting_points] * 2), point.parameter / scale)
     say(f"period {doubled.period} from the {origin}")
     for _ in range(8):
-        y_pred = base + amplitude * direction
+        # `amplitude` displaces X (unweighted), as without rms_state
+        y_pred = base + amplitude * eq.weight * direction
         res = follower.correct(y_pred, direction)
         new = None
         if res.success:
@@ -542,160 +572,6 @@ def _switch(map_at, branch, bif, index, scale, settings, measure, say, amplitude
         amplitude *= 0.5
     doubled.message = f"no doubled orbit off the period doubling (last: {why})"
     return doubled
-
-
-# ==========================================================================
-# dataset
-# ==========================================================================
-
-
-def branches_dataset(
-    branches: Sequence[Branch], parameter: str, attrs: dict | None = None, *, settings=None
-):
-    """Dataset of branches, ready for :func:`filsim.io.write_dataset`.
-
-    Dimensions ``point`` (every point of every branch, branch by branch),
-    ``branch``, ``bifurcation``, ``multiplier``, ``component``. Per point:
-    ``branch``, ``arclength``, the parameter (named ``parameter``),
-    ``measure``, ``residual``, ``n_iter``, ``stable``, ``n_unstable``,
-    ``minimal_period``, ``floquet_real``/``floquet_imag(point, multiplier)``,
-    ``state(point, component)`` (first orbit point). Per branch:
-    ``branch_period``, ``branch_origin``, ``branch_message``,
-    ``branch_map_evaluations``, ``branch_jvp``, ``branch_wall_time_s``. Per
-    bifurcation: ``bifurcation_kind``, ``bifurcation_branch``,
-    ``bifurcation_point`` (the point before it), ``bifurcation_parameter``
-    (estimate), ``bifurcation_low``/``bifurcation_high`` (the bracket),
-    ``bifurcation_multiplier_real``/``_imag``. Attributes: ``attrs``, the
-    settings (``arclength.*``) and :func:`filsim.io.file_attrs`.
-    """
-    import xarray as xr
-
-    from ..io import attr_value, complete_cf, file_attrs, netcdf_attrs
-
-    points = [(b, pt) for b, br in enumerate(branches) for pt in br.points]
-    n_mult = max((pt.floquet.size for _, pt in points), default=0)
-    size = max((pt.orbit.shape[1] for _, pt in points), default=0)
-    mult = np.full((len(points), n_mult), np.nan + 0j)
-    state = np.full((len(points), size), np.nan)
-    for i, (_, pt) in enumerate(points):
-        mult[i, : pt.floquet.size] = pt.floquet
-        state[i, : pt.orbit.shape[1]] = pt.orbit[0]
-    offsets = np.cumsum([0] + [len(br.points) for br in branches])
-    bifs = [(b, bif) for b, br in enumerate(branches) for bif in br.bifurcations]
-
-    def per_point(get, dtype):
-        return np.array([get(pt) for _, pt in points], dtype=dtype)
-
-    data = {
-        "point_branch": (("point",), np.array([b for b, _ in points], dtype=np.int32)),
-        "arclength": (("point",), per_point(lambda p: p.arclength, np.float64)),
-        parameter: (("point",), per_point(lambda p: p.parameter, np.float64)),
-        "measure": (("point",), per_point(lambda p: p.measure, np.float64)),
-        "residual": (("point",), per_point(lambda p: p.residual, np.float64)),
-        "n_iter": (("point",), per_point(lambda p: p.n_iter, np.int32)),
-        "stable": (("point",), per_point(lambda p: p.stable, np.int8)),
-        "n_unstable": (("point",), per_point(lambda p: p.n_unstable, np.int32)),
-        "minimal_period": (("point",), per_point(lambda p: p.minimal_period, np.int32)),
-        "floquet_real": (("point", "multiplier"), mult.real.copy()),
-        "floquet_imag": (("point", "multiplier"), mult.imag.copy()),
-        "state": (("point", "component"), state),
-        "branch_period": (("branch",), np.array([br.period for br in branches], np.int32)),
-        "branch_origin": (("branch",), np.array([br.origin for br in branches], dtype=str)),
-        "branch_message": (("branch",), np.array([br.message for br in branches], dtype=str)),
-        "branch_map_evaluations": (("branch",), np.array([br.n_map for br in branches], np.int64)),
-        "branch_jvp": (("branch",), np.array([br.n_jvp for br in branches], np.int64)),
-        "branch_wall_time_s": (("branch",), np.array([br.wall_time_s for br in branches])),
-        "bifurcation_kind": (("bifurcation",), np.array([f.kind for _, f in bifs], dtype=str)),
-        "bifurcation_branch": (("bifurcation",), np.array([b for b, _ in bifs], np.int32)),
-        "bifurcation_point": (
-            ("bifurcation",),
-            np.array([offsets[b] + f.index for b, f in bifs], dtype=np.int32),
-        ),
-        "bifurcation_parameter": (("bifurcation",), np.array([f.parameter for _, f in bifs])),
-        "bifurcation_low": (
-            ("bifurcation",),
-            np.array([f.parameter_bracket[0] for _, f in bifs], dtype=np.float64),
-        ),
-        "bifurcation_high": (
-            ("bifurcation",),
-            np.array([f.parameter_bracket[1] for _, f in bifs], dtype=np.float64),
-        ),
-        "bifurcation_multiplier_real": (
-            ("bifurcation",),
-            np.array([f.multiplier.real for _, f in bifs], dtype=np.float64),
-        ),
-        "bifurcation_multiplier_imag": (
-            ("bifurcation",),
-            np.array([f.multiplier.imag for _, f in bifs], dtype=np.float64),
-        ),
-    }
-    meta = {
-        "point_branch": "branch the point belongs to",
-        "arclength": "pseudo-arclength s along the branch (parameter divided by its scale)",
-        parameter: f"continuation parameter {parameter}",
-        "measure": "orbit measure of the branch",
-        "residual": "relative residual |F|/|Y| of the orbit equations",
-        "n_iter": "corrector iterations",
-        "stable": "1 if every Floquet multiplier is inside the unit circle",
-        "n_unstable": "Floquet multipliers outside the unit circle",
-        "minimal_period": "minimal period of the orbit",
-        "floquet_real": "Floquet multiplier, real part",
-        "floquet_imag": "Floquet multiplier, imaginary part",
-        "state": "first orbit point",
-        "branch_period": "period solved for on the branch",
-        "branch_origin": "where the branch started",
-        "branch_message": "why the branch ended",
-        "branch_map_evaluations": "segment integrations for residuals",
-        "branch_jvp": "segment integrations for Jacobian-vector products",
-        "branch_wall_time_s": "wall time spent following the branch [s]",
-        "bifurcation_kind": "fold, branch point, period doubling, torus or neutral saddle",
-        "bifurcation_branch": "branch of the bifurcation",
-        "bifurcation_point": "point before the bifurcation",
-        "bifurcation_parameter": f"estimate of {parameter} at the bifurcation",
-        "bifurcation_low": f"lower end of the bracket of {parameter}",
-        "bifurcation_high": f"upper end of the bracket of {parameter}",
-        "bifurcation_multiplier_real": "critical multiplier at the nearer located end, real part",
-        "bifurcation_multiplier_imag": "critical multiplier at the nearer located end, imag part",
-    }
-    ds = xr.Dataset(
-        data,
-        coords={
-            "point": np.arange(len(points)),
-            "branch": np.arange(len(branches)),
-            "bifurcation": np.arange(len(bifs)),
-            "multiplier": np.arange(n_mult),
-            "component": np.arange(size),
-        },
-    )
-    for name, text in meta.items():
-        ds[name].attrs["long_name"] = text
-    ds["branch_wall_time_s"].attrs["units"] = "s"
-    complete_cf(
-        ds,
-        {
-            "point": "point index along the branches",
-            "branch": "branch index",
-            "bifurcation": "bifurcation index",
-            "multiplier": "Floquet multiplier rank, largest modulus first",
-            "component": "component of the orbit point",
-        },
-    )
-    out = file_attrs(
-        f"filsim branches of periodic orbits in {parameter} (pseudo-arclength)",
-        f"Branches of periodic orbits of a filament's period map followed in {parameter} by "
-        "pseudo-arclength continuation, with their stability and the bifurcations located "
-        "on them.",
-    )
-    out |= {
-        "arclength.parameter": parameter,
-        "arclength.method": "pseudo-arclength, Newton-Krylov hookstep corrector, "
-        "dense Floquet multipliers, bisection of sign changes",
-    }
-    if settings is not None:
-        out.update({f"arclength.{k}": attr_value(v) for k, v in settings.__dict__.items()})
-    out.update(attrs or {})
-    ds.attrs.update(netcdf_attrs(out))
-    return ds
 
 
 def filament_branches(

@@ -39,7 +39,8 @@ from ..io import (
     scene_from_dataset,
     write_dataset,
 )
-from .arclength import ArclengthSettings, Branch, branches_dataset, filament_branches
+from .arclength import ArclengthSettings, Branch, filament_branches
+from .branch_data import branches_dataset
 from .maps import ShapeMap
 
 # the straight filament: no turning angle above this [rad] (the criterion of
@@ -65,6 +66,7 @@ BRANCH_DEFAULTS: dict[str, Any] = {
     "above": 0.0,
     "duplicate_tol": 1.0e-6,
     "jvp_integrator": None,
+    "rms_state": False,
 }
 
 FOLLOWED = "followed"
@@ -185,6 +187,7 @@ def _settings(p, mubar_first: float, mubar_last: float) -> ArclengthSettings:
         locate_tol=float(p["locate_tol"]),
         max_points=int(p["max_points"]),
         bounds=(mubar_first * (1.0 - float(p["below"])), mubar_last * (1.0 + float(p["above"]))),
+        rms_state=bool(p["rms_state"]),
     )
 
 
@@ -270,7 +273,7 @@ def branches_to_file(cycle_files, params: dict[str, Any], output: str | Path, pr
 def grid_branches_dataset(starts, branches, mubars, sigma, attrs=None, settings=None):
     """The branches of a column as a dataset.
 
-    :func:`~filsim.orbits.arclength.branches_dataset` in ``log_mubar_ratio =
+    :func:`~filsim.orbits.branch_data.branches_dataset` in ``log_mubar_ratio =
     ln(mubar / mubars[0])``, with ``mubar`` per point and the bifurcations'
     ``bifurcation_mubar``/``_mubar_low``/``_mubar_high``, ``branch_start`` (the
     start of each branch), ``branch_rows_reached`` (grid rows from the first up

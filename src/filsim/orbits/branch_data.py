@@ -1,0 +1,159 @@
+"""A followed branch as a dataset (:func:`branches_dataset`): its points with their
+multipliers and orbits, the branches' work and the bifurcations located on them."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .arclength import Branch
+
+
+def branches_dataset(
+    branches: Sequence[Branch], parameter: str, attrs: dict | None = None, *, settings=None
+):
+    """Dataset of branches, ready for :func:`filsim.io.write_dataset`.
+
+    Dimensions ``point`` (every point of every branch, branch by branch),
+    ``branch``, ``bifurcation``, ``multiplier``, ``component``. Per point:
+    ``branch``, ``arclength``, the parameter (named ``parameter``),
+    ``measure``, ``residual``, ``n_iter``, ``stable``, ``n_unstable``,
+    ``minimal_period``, ``floquet_real``/``floquet_imag(point, multiplier)``,
+    ``state(point, component)`` (first orbit point). Per branch:
+    ``branch_period``, ``branch_origin``, ``branch_message``,
+    ``branch_map_evaluations``, ``branch_jvp``, ``branch_wall_time_s``. Per
+    bifurcation: ``bifurcation_kind``, ``bifurcation_branch``,
+    ``bifurcation_point`` (the point before it), ``bifurcation_parameter``
+    (estimate), ``bifurcation_low``/``bifurcation_high`` (the bracket),
+    ``bifurcation_multiplier_real``/``_imag``. Attributes: ``attrs``, the
+    settings (``arclength.*``) and :func:`filsim.io.file_attrs`.
+    """
+    import xarray as xr
+
+    from ..io import attr_value, complete_cf, file_attrs, netcdf_attrs
+
+    points = [(b, pt) for b, br in enumerate(branches) for pt in br.points]
+    n_mult = max((pt.floquet.size for _, pt in points), default=0)
+    size = max((pt.orbit.shape[1] for _, pt in points), default=0)
+    mult = np.full((len(points), n_mult), np.nan + 0j)
+    state = np.full((len(points), size), np.nan)
+    for i, (_, pt) in enumerate(points):
+        mult[i, : pt.floquet.size] = pt.floquet
+        state[i, : pt.orbit.shape[1]] = pt.orbit[0]
+    offsets = np.cumsum([0] + [len(br.points) for br in branches])
+    bifs = [(b, bif) for b, br in enumerate(branches) for bif in br.bifurcations]
+
+    def per_point(get, dtype):
+        return np.array([get(pt) for _, pt in points], dtype=dtype)
+
+    data = {
+        "point_branch": (("point",), np.array([b for b, _ in points], dtype=np.int32)),
+        "arclength": (("point",), per_point(lambda p: p.arclength, np.float64)),
+        parameter: (("point",), per_point(lambda p: p.parameter, np.float64)),
+        "measure": (("point",), per_point(lambda p: p.measure, np.float64)),
+        "residual": (("point",), per_point(lambda p: p.residual, np.float64)),
+        "n_iter": (("point",), per_point(lambda p: p.n_iter, np.int32)),
+        "stable": (("point",), per_point(lambda p: p.stable, np.int8)),
+        "n_unstable": (("point",), per_point(lambda p: p.n_unstable, np.int32)),
+        "minimal_period": (("point",), per_point(lambda p: p.minimal_period, np.int32)),
+        "floquet_real": (("point", "multiplier"), mult.real.copy()),
+        "floquet_imag": (("point", "multiplier"), mult.imag.copy()),
+        "state": (("point", "component"), state),
+        "branch_period": (("branch",), np.array([br.period for br in branches], np.int32)),
+        "branch_origin": (("branch",), np.array([br.origin for br in branches], dtype=str)),
+        "branch_message": (("branch",), np.array([br.message for br in branches], dtype=str)),
+        "branch_map_evaluations": (("branch",), np.array([br.n_map for br in branches], np.int64)),
+        "branch_jvp": (("branch",), np.array([br.n_jvp for br in branches], np.int64)),
+        "branch_wall_time_s": (("branch",), np.array([br.wall_time_s for br in branches])),
+        "bifurcation_kind": (("bifurcation",), np.array([f.kind for _, f in bifs], dtype=str)),
+        "bifurcation_branch": (("bifurcation",), np.array([b for b, _ in bifs], np.int32)),
+        "bifurcation_point": (
+            ("bifurcation",),
+            np.array([offsets[b] + f.index for b, f in bifs], dtype=np.int32),
+        ),
+        "bifurcation_parameter": (("bifurcation",), np.array([f.parameter for _, f in bifs])),
+        "bifurcation_low": (
+            ("bifurcation",),
+            np.array([f.parameter_bracket[0] for _, f in bifs], dtype=np.float64),
+        ),
+        "bifurcation_high": (
+            ("bifurcation",),
+            np.array([f.parameter_bracket[1] for _, f in bifs], dtype=np.float64),
+        ),
+        "bifurcation_multiplier_real": (
+            ("bifurcation",),
+            np.array([f.multiplier.real for _, f in bifs], dtype=np.float64),
+        ),
+        "bifurcation_multiplier_imag": (
+            ("bifurcation",),
+            np.array([f.multiplier.imag for _, f in bifs], dtype=np.float64),
+        ),
+    }
+    meta = {
+        "point_branch": "branch the point belongs to",
+        "arclength": "pseudo-arclength s along the branch (parameter divided by its scale)",
+        parameter: f"continuation parameter {parameter}",
+        "measure": "orbit measure of the branch",
+        "residual": "relative residual |F|/|Y| of the orbit equations",
+        "n_iter": "corrector iterations",
+        "stable": "1 if every Floquet multiplier is inside the unit circle",
+        "n_unstable": "Floquet multipliers outside the unit circle",
+        "minimal_period": "minimal period of the orbit",
+        "floquet_real": "Floquet multiplier, real part",
+        "floquet_imag": "Floquet multiplier, imaginary part",
+        "state": "first orbit point",
+        "branch_period": "period solved for on the branch",
+        "branch_origin": "where the branch started",
+        "branch_message": "why the branch ended",
+        "branch_map_evaluations": "segment integrations for residuals",
+        "branch_jvp": "segment integrations for Jacobian-vector products",
+        "branch_wall_time_s": "wall time spent following the branch [s]",
+        "bifurcation_kind": "fold, branch point, period doubling, torus or neutral saddle",
+        "bifurcation_branch": "branch of the bifurcation",
+        "bifurcation_point": "point before the bifurcation",
+        "bifurcation_parameter": f"estimate of {parameter} at the bifurcation",
+        "bifurcation_low": f"lower end of the bracket of {parameter}",
+        "bifurcation_high": f"upper end of the bracket of {parameter}",
+        "bifurcation_multiplier_real": "critical multiplier at the nearer located end, real part",
+        "bifurcation_multiplier_imag": "critical multiplier at the nearer located end, imag part",
+    }
+    ds = xr.Dataset(
+        data,
+        coords={
+            "point": np.arange(len(points)),
+            "branch": np.arange(len(branches)),
+            "bifurcation": np.arange(len(bifs)),
+            "multiplier": np.arange(n_mult),
+            "component": np.arange(size),
+        },
+    )
+    for name, text in meta.items():
+        ds[name].attrs["long_name"] = text
+    ds["branch_wall_time_s"].attrs["units"] = "s"
+    complete_cf(
+        ds,
+        {
+            "point": "point index along the branches",
+            "branch": "branch index",
+            "bifurcation": "bifurcation index",
+            "multiplier": "Floquet multiplier rank, largest modulus first",
+            "component": "component of the orbit point",
+        },
+    )
+    out = file_attrs(
+        f"filsim branches of periodic orbits in {parameter} (pseudo-arclength)",
+        f"Branches of periodic orbits of a filament's period map followed in {parameter} by "
+        "pseudo-arclength continuation, with their stability and the bifurcations located "
+        "on them.",
+    )
+    out |= {
+        "arclength.parameter": parameter,
+        "arclength.method": "pseudo-arclength, Newton-Krylov hookstep corrector, "
+        "dense Floquet multipliers, bisection of sign changes",
+    }
+    if settings is not None:
+        out.update({f"arclength.{k}": attr_value(v) for k, v in settings.__dict__.items()})
+    out.update(attrs or {})
+    ds.attrs.update(netcdf_attrs(out))
+    return ds

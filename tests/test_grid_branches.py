@@ -185,6 +185,27 @@ def test_dataset_and_figure_of_branches_in_log_parameter(tmp_path):
     assert list(back["branch_rows_reached"].values) == [sum(m <= t for m in grid) for t in tops]
     assert list(back["branch_start"].values) == [0, 0]
     assert [str(v) for v in back["start_status"].values] == [FOLLOWED, STRAIGHT]
+    # the summary table: one row per branch, one per start not followed
+    from filsim.report.tables import write_branch_summary
+
+    ds.attrs["branches.sigma"] = 1.0
+    write_dataset(ds, tmp_path / "b.nc")
+    rows = write_branch_summary([tmp_path / "b.nc"], tmp_path / "summary.csv")
+    assert [(r["start"], r.get("branch"), r["status"]) for r in rows] == [
+        (0, 0, FOLLOWED), (0, 1, FOLLOWED), (1, None, STRAIGHT)
+    ]  # fmt: skip
+    first, doubled, skipped = rows
+    assert first["period"] == 1 and doubled["period"] == 2
+    assert doubled["origin"].startswith("period doubling of branch 0")
+    assert first["points"] + doubled["points"] == back.sizes["point"]
+    assert first["mubar_low"] == pytest.approx(2.8) and first["mubar_high"] == tops[0]
+    assert first["rows_reached"] == f"{back['branch_rows_reached'].values[0]} of 4"
+    flip_text = f"period doubling at {back['bifurcation_mubar'].values[flip]:.4g} (-1"
+    assert flip_text in first["bifurcations"]
+    # the fixed point is stable below the flip and unstable above it
+    assert 0.0 < float(first["stable_points"]) < 1.0
+    assert first["end"] == branches[0].message and skipped["end"] == "a reason"
+    assert (tmp_path / "summary.csv").read_text().startswith("sigma,start,status,branch")
     theta = xr.Dataset({"theta": (("mubar", "sample"), np.zeros((2, 3)))},
                        coords={"mubar": [2.9, 3.1]})  # fmt: skip
     fig = branch_figure(back, theta)

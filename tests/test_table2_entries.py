@@ -225,3 +225,32 @@ def test_a_cell_without_its_straight_file_is_an_error(files, straight_files):
         ValueError, match="no straight fixed point file for mubar 44700, sigma 0.75"
     ):
         classify_table2(files, 3, straight_files[:3])
+
+
+def test_straight_summary_tells_an_arc_of_stable_orientations_from_the_aligned_chain():
+    from filsim.orbits.straight import ALIGNED_ONLY, straight_summary
+
+    def summary(leading, held=True):
+        ds = straight_dataset(
+            [
+                StraightPoint(
+                    k * np.pi / len(leading),
+                    np.zeros(6),
+                    1e-12 if held else 1.0,
+                    np.array([1.0, lead], np.complex128),
+                    0,
+                    lead,
+                    held,
+                )
+                for k, lead in enumerate(leading)
+            ],  # fmt: skip
+            4,
+        )
+        return straight_summary(ds)
+
+    assert summary([0.9, 0.95, 2.0, 3.0])["stable"] == "yes"
+    assert summary([0.9, 2.0, 2.0, 3.0])["stable"] == ALIGNED_ONLY
+    assert summary([1.5, 0.9, 2.0, 3.0])["stable"] == "yes"  # stable, not aligned
+    assert summary([1.5, 2.0, 2.0, 3.0])["stable"] == "no"
+    gone = summary([0.9, 2.0, 2.0, 3.0], held=False)
+    assert (gone["stable"], gone["held"], gone["straight"]) == ("no", False, "not held at 4")

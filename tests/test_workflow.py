@@ -300,6 +300,10 @@ def test_smoke_workflow_end_to_end(tmp_path):
         # the smoke's first row holds the straight fixed point: skipped, with its reason
         assert ds.sizes["branch"] == 0 and ds.sizes["start"] >= 1
         assert str(ds["start_status"].values[0]).startswith("skipped: the straight")
+    with open(project / "results" / "tables" / "branch_summary.csv") as fh:
+        summary = list(csv.DictReader(fh))
+    assert summary and summary[0]["status"].startswith("skipped: the straight")
+    assert "arclength system is singular" in summary[0]["end"]
     with xr.open_dataset(project / "results" / "continuation" / "continuation.nc") as ds:
         # the smoke's straight fixed point is followed to the end of its range
         assert "continuation.end_low" not in ds.attrs and ds.sizes["value"] >= 2
@@ -400,6 +404,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "publish": 1,
         "table2_classes_figure": 1,
         "branches": 1,
+        "branch_summary": 1,
         "branch_figure": 1,
         "all": 1,
     }
@@ -418,6 +423,7 @@ def test_smoke_workflow_end_to_end(tmp_path):
         "publish": 1,
         "table2_classes_figure": 1,
         "branches": 1,
+        "branch_summary": 1,
         "branch_figure": 1,
         "all": 1,
     }

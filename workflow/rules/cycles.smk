@@ -200,6 +200,31 @@ if config["cycles"].get("branches"):
         script:
             "../scripts/branches.py"
 
+    rule branch_summary:
+        input:
+            expand("results/branches/sigma{sigma}.nc", sigma=SIGMAS),
+        output:
+            "results/tables/branch_summary.csv",
+        log:
+            "results/logs/branch_summary.log",
+        conda:
+            "../envs/filsim.yaml"
+        threads: 1
+        resources:
+            mem_mb=1000,
+            runtime=10,
+        script:
+            "../scripts/branch_summary.py"
+
+    publish_table(
+        "branch_summary",
+        "results/tables/branch_summary.csv",
+        "Branches: every period-1 orbit of a column's first row followed up the column",
+        "map",
+        "Branches up the sigma columns",
+        "branch_summary.rst",
+    )
+
     rule branch_figure:
         input:
             branches="results/branches/sigma{sigma}.nc",

@@ -34,6 +34,8 @@ from .shooting import floquet_multipliers
 # on the exact straight chain, grown by a strongly unstable bending mode, then bends it
 # visibly, and its multipliers are no longer those of the straight state
 HELD_RESIDUAL = 1e-6
+# the stability of a cell's straight fixed point stable at one sampled orientation only
+ALIGNED_ONLY = "flow-aligned only"
 
 
 @dataclass
@@ -270,7 +272,11 @@ def straight_to_file(run_file, params: dict[str, Any], output, progress=None) ->
 def straight_summary(ds) -> dict[str, Any]:
     """A cell's straight fixed point in words for table II (a dataset of
     :func:`straight_dataset`): ``straight`` (stable and unstable orientations, with the
-    leading multipliers), ``stable`` (``yes`` where it is stable at some orientation),
+    leading multipliers), ``stable`` (``yes`` where it is stable at more than one
+    orientation, so on an arc of them about the flow direction at least ``pi /
+    orientations`` wide, or at one other than the flow's; :data:`ALIGNED_ONLY` where
+    only the flow-aligned chain is, whose neighbours within that spacing may not be;
+    else ``no``),
     ``residual`` (the smallest of the held orientations'), ``held`` (at some orientation)
     and ``multipliers`` (the flow-aligned chain's, the orientation nearest ``psi = 0``,
     without the family's)."""
@@ -294,6 +300,11 @@ def straight_summary(ds) -> dict[str, Any]:
         parts.append(f"not held at {int((~held).sum())}")
     residual = ds["residual"].values[held]
     aligned = int(np.argmin(np.abs(np.angle(np.exp(2j * psi)))))
+    verdict = "no"
+    if stable.sum() == 1 and stable[aligned]:
+        verdict = ALIGNED_ONLY
+    elif stable.any():
+        verdict = "yes"
     mult = ds["floquet_real"].values[aligned] + 1j * ds["floquet_imag"].values[aligned]
     mult = mult[np.isfinite(mult)]
     family = complex(
@@ -304,7 +315,7 @@ def straight_summary(ds) -> dict[str, Any]:
     return {
         "multipliers": mult,
         "straight": "; ".join(parts),
-        "stable": "yes" if stable.any() else "no",
+        "stable": verdict,
         "residual": float(residual.min()) if residual.size else float("nan"),
         "held": bool(held.any()),
     }

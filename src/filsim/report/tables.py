@@ -479,3 +479,87 @@ def write_work_precision_table(bench_path, csv_path, md_path, targets=(1e-6, 1e-
             lines.append(f"| {c} | " + " | ".join(cells) + " |")
     _atomic_text(md_path, "\n".join(lines) + "\n")
     return rows
+
+
+BRANCH_SUMMARY_FIELDS = (
+    "sigma", "start", "status", "branch", "period", "origin", "points", "mubar_low",
+    "mubar_high", "rows_reached", "stable_points", "bifurcations", "end",
+)  # fmt: skip
+
+
+def branch_summary_rows(branch_files) -> list[dict]:
+    """One row per followed branch of each sigma column, and one per start not followed
+    (``rule branches``, :func:`filsim.orbits.grid_branches.grid_branches_dataset`).
+
+    A branch row has its period and origin (the start, or the period doubling it was
+    switched from), its points, the mubar range it covered, the grid rows from the
+    first up to the largest mubar it reached (``rows_reached`` of the column's rows),
+    the fraction of its points that are stable, every bifurcation on it (kind, mubar,
+    critical multiplier) and why it ended. A start not followed (the straight fixed
+    point, a duplicate, no period-1 orbit at the first row) has its reason as ``end``.
+    """
+    rows = []
+    for path in branch_files:
+        ds = read_dataset(path)
+        sigma = float(ds.attrs["branches.sigma"])
+        n_rows = len(str(ds.attrs["branches.grid_mubar"]).split(","))
+        owner = ds["branch_start"].values if "branch_start" in ds else []
+        point_branch = ds["point_branch"].values if ds.sizes.get("point", 0) else np.array([])
+        for s in range(ds.sizes.get("start", 0)):
+            status = str(ds["start_status"].values[s])
+            cycle = int(ds["start_cycle"].values[s])
+            mine = [b for b in range(ds.sizes.get("branch", 0)) if owner[b] == s]
+            if not mine:
+                rows.append(
+                    {
+                        "sigma": sigma,
+                        "start": cycle,
+                        "status": status,
+                        "end": str(ds["start_reason"].values[s]) or status,
+                    }
+                )
+            for b in mine:
+                at = point_branch == b
+                mubar = ds["mubar"].values[at]
+                stable = ds["stable"].values[at].astype(bool)
+                bifs = [
+                    k for k in range(ds.sizes.get("bifurcation", 0))
+                    if int(ds["bifurcation_branch"].values[k]) == b
+                ]  # fmt: skip
+                named = []
+                for k in bifs:
+                    mult = complex(
+                        ds["bifurcation_multiplier_real"].values[k],
+                        ds["bifurcation_multiplier_imag"].values[k],
+                    )
+                    text = f"{mult.real:.4g}" if abs(mult.imag) < 1e-12 else f"{mult:.4g}"
+                    named.append(
+                        f"{ds['bifurcation_kind'].values[k]} at "
+                        f"{float(ds['bifurcation_mubar'].values[k]):.4g} ({text})"
+                    )
+                rows.append(
+                    {
+                        "sigma": sigma,
+                        "start": cycle,
+                        "status": status,
+                        "branch": b,
+                        "period": int(ds["branch_period"].values[b]),
+                        "origin": str(ds["branch_origin"].values[b]),
+                        "points": int(at.sum()),
+                        "mubar_low": float(mubar.min()) if mubar.size else "",
+                        "mubar_high": float(mubar.max()) if mubar.size else "",
+                        "rows_reached": f"{int(ds['branch_rows_reached'].values[b])} of {n_rows}",
+                        "stable_points": f"{stable.mean():.2f}" if stable.size else "",
+                        "bifurcations": "; ".join(named),
+                        "end": str(ds["branch_message"].values[b]),
+                    }
+                )
+    rows.sort(key=lambda r: (r["sigma"], r["start"], r.get("branch", -1)))
+    return rows
+
+
+def write_branch_summary(branch_files, csv_path) -> list[dict]:
+    """Write :func:`branch_summary_rows` as CSV."""
+    rows = branch_summary_rows(branch_files)
+    _atomic_csv(csv_path, rows, list(BRANCH_SUMMARY_FIELDS), "{:.4g}")
+    return rows

@@ -1,11 +1,11 @@
 filsim_version: 0.1.0
-git_revision: 4089241202bfde168bcdb6ca29aa46102636e96d
+git_revision: db2f9058bc675ffe2114c87a8778b01d834158d2
 python_version: 3.11.7
 numpy_version: 2.4.6
 numba_version: 0.68.1
 scipy_version: 1.17.1
 xarray_version: 2026.9.0
-created_utc: '2026-12-18T08:50:36+00:00'
+created_utc: '2026-12-18T17:14:20+00:00'
 host: vm
 configfiles:
 - config/config.yaml
@@ -26,7 +26,7 @@ tables:
   drag_comparison:
     title: Phases with local and with Rotne-Prager drag
     source: results/tables/drag_comparison.csv
-    sha256: 2501693081fb25518e18f8b01e6d6b8d38a8c55947a4399271a67810da0f7344
+    sha256: 3edf9da9d99173aa496dcf93efc818769c577c04006b6f972de21be254df1d89
     rows: 1
   table2_cycles:
     title: 'Table II: periods of the converged cycles of the stroboscopic map'
@@ -36,12 +36,12 @@ tables:
   table2_entry_classes:
     title: 'Table II entry by entry: how many entries in each class'
     source: results/tables/table2_entry_classes.csv
-    sha256: 7489c267eb3f06567d9b2262d0dac35ecee1b82250d535ad91dffb3b17e721e6
+    sha256: 12dcdec1348151a4fb139d0051321ab2a5fc718262fabb76f2916df047d9fee1
     rows: 7
   table2_entries:
     title: Table II entry by entry, each with its class and evidence
     source: results/tables/table2_entries.csv
-    sha256: d36e889922b3135bebea0ab294830a8389cad117e11f7c79af1e5ac1e0c6a366
+    sha256: 8245ead8927e706f6da2f4e3f4ce0e2a21d71294766efff857e30c46302d56ea
     rows: 3
   table2_vs_paper:
     title: Table II against the paper's, cell by cell
@@ -64,17 +64,23 @@ tables:
     title: 'What an error costs: the cheapest time per period within an error of 1e-6
       and 1e-9'
     source: results/tables/work_precision_summary.csv
-    sha256: 723a2c865ad273ddd1dde6a9aa9e98367ceb98af5e7c1c770e2e24bc2707d54c
+    sha256: 6382fe4bbd631b854408f5fe354154dec9d423f1a7a803a079713832c7a6c434
     rows: 24
   step_profile:
     title: 'Where an implicit step''s time goes: each kernel alone against one period'
     source: results/tables/step_profile.csv
-    sha256: f88298322b88a645d09369a420a8f333c7ca0901324473dabef3d9180b32abfe
+    sha256: a9be957b2ebca6761caed744d0c06231586b513a131220f336741c5f563c4e6b
     rows: 10
+  branch_summary:
+    title: 'Branches: every period-1 orbit of a column''s first row followed up the
+      column'
+    source: results/tables/branch_summary.csv
+    sha256: afd3192090a209dc98ad5a451d49ac4987f69c3985d93ee9c353e4162be22b29
+    rows: 1
   claims:
     title: The paper's claims, one by one
     source: results/claims.csv
-    sha256: 271279aa7cd39c7fbc8cc1423ad591086bfc5e0dd229274608eaad9a0f645577
+    sha256: c3f1eee0aa7dfbb5b41eb04d629ec90bf3cd9e3186bfe8067957afbd874a5eb4
     rows: 28
 config:
   scene:
@@ -296,11 +302,17 @@ config:
       first_iter: 8
       stall_iter: 3
       relax_periods: 5
+      jvp_rtol: 1.0e-08
+      map_integrator: null
+      floquet_rtol: null
+      fallback_iter: null
+      seed_return: null
+      near_miss_floquet: null
+      min_period_tol: null
       divisor_margin: 3.0
       floquet_tol: 1.0e-06
       coarse_rtol: 1.0e-08
       coarse_tol: 0.001
-      jvp_rtol: 1.0e-08
     points: []
     orbit_point:
       sigma: 1.0
@@ -325,12 +337,14 @@ config:
       steps_per_period: 1
     branches:
       max_points: 5
+      jvp_integrator: ndf
       steps_per_period: 4
       n_shoot: 4
       step: 0.02
       max_step: 0.1
       locate_tol: 0.001
       switch_doublings: 1
+      rms_state: true
       rtol: 1.0e-10
       tol: 1.0e-09
       max_iter: 20
@@ -339,6 +353,11 @@ config:
       below: 0.5
       above: 0.0
       duplicate_tol: 1.0e-06
+    straight:
+      orientations: 8
+      rtol: 1.0e-12
+      method: ndf
+      n_eig: 6
   drag_comparison:
     n_beads: 12
     periods: 6

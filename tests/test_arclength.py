@@ -276,3 +276,42 @@ def test_rms_state_makes_the_steps_independent_of_the_number_of_unknowns():
     )
     assert len(folds(plain)) == 2
     assert len(plain.points) > 2 * len(one.points)
+
+
+def test_rms_state_bounds_the_turn_of_the_unweighted_tangent():
+    """Fixed points x = g(r) of x -> x + (g(r) - x) / 2 in 400 unknowns, two of them on a
+    small circle g = 0.1 (cos 40 r, sin 40 r): weighted by 1/20, the tangent is mostly
+    the parameter's and turns little, while the orbit's own direction turns by 40 rad per
+    unit of r. max_turn bounds the turn of the unweighted tangent too, by rejected
+    steps, and every point is a fixed point."""
+    n, radius, k, turn = 400, 0.1, 40.0, 0.3
+
+    def g(r):
+        out = np.zeros(n)
+        out[:2] = radius * math.cos(k * r), radius * math.sin(k * r)
+        return out
+
+    def at(r):
+        target = g(r)
+        return IteratedMap(lambda x: x + 0.5 * (target - x), lambda x, v: 0.5 * v)
+
+    settings = ArclengthSettings(bounds=(-1.0, 0.2), rms_state=True, max_turn=turn,
+                                 step=0.02, max_step=0.05)  # fmt: skip
+    (branch,) = follow_branches(at, g(0.0), 1, 0.0, settings=settings)
+    assert branch.message.startswith("left the bounds")
+    w = 1.0 / math.sqrt(n)
+
+    def plain(t):
+        out = np.concatenate([t[:-1] / w, t[-1:]])
+        return out / np.linalg.norm(out)
+
+    def angle(a, b):
+        return math.acos(min(1.0, max(-1.0, float(a @ b))))
+
+    tangents = [plain(p.tangent) for p in branch.points]
+    assert max(angle(a, b) for a, b in zip(tangents[:-1], tangents[1:], strict=True)) <= turn
+    weighted = [p.tangent for p in branch.points]
+    assert max(angle(a, b) for a, b in zip(weighted[:-1], weighted[1:], strict=True)) < turn / 2
+    assert any("unweighted tangent turned" in why for _, why in branch.failures)
+    for p in branch.points:
+        np.testing.assert_allclose(p.orbit[0], g(p.parameter), rtol=0, atol=1e-10)

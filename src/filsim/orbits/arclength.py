@@ -140,6 +140,11 @@ class _OrbitEquations:
         """``Y`` of the shooting points ``x`` (m, n) and the scaled parameter ``p``."""
         return np.concatenate([self.weight * np.asarray(x, dtype=np.float64).ravel(), [p]])
 
+    def plain(self, t) -> np.ndarray:
+        """A direction in ``Y`` as the unit direction in the unweighted ``(X, p)``."""
+        out = np.concatenate([t[:-1] / self.weight, t[-1:]])
+        return out / np.linalg.norm(out)
+
     def plain_norm(self, y) -> float:
         """``|(X, p)|``, the norm that a relative residual refers to, whatever the weight."""
         return math.hypot(float(np.linalg.norm(y[:-1])) / self.weight, float(y[-1]))
@@ -203,6 +208,11 @@ class _OrbitEquations:
         return a
 
 
+def _angle(a, b) -> float:
+    """Angle between two unit vectors [rad]."""
+    return math.acos(min(1.0, max(-1.0, float(a @ b))))
+
+
 def _tangent(jac, previous) -> np.ndarray:
     """Unit null vector of ``jac`` (rows ``N``, ``N + 1`` columns) on ``previous``'s side."""
     bordered = np.vstack([jac, previous[None, :]])
@@ -244,7 +254,9 @@ class ArclengthSettings:
     ``lambda``; the branch ends at the first point outside. rms_state: measure the
     orbit's part of the arclength by its root mean square over the ``m n`` shooting
     unknowns instead of its Euclidean norm (weight ``1 / sqrt(m n)``), so that a step
-    in the parameter does not shrink as ``sqrt(m n)`` where the orbit changes with it.
+    in the parameter does not shrink as ``sqrt(m n)`` where the orbit changes with it;
+    ``max_turn`` then bounds the turn of the unweighted tangent too, since the
+    weighted one, dominated by the parameter, hardly turns where the orbit jumps.
     """
 
     step: float = 0.02
@@ -338,9 +350,15 @@ class _Follower:
                               res.n_iter)  # fmt: skip
         except (MAP_ERRORS, np.linalg.LinAlgError) as err:
             return None, f"tangent or multipliers failed: {err}"
-        turn = math.acos(min(1.0, max(-1.0, float(new.tangent @ point.tangent))))
+        turn = _angle(new.tangent, point.tangent)
         if turn > self.settings.max_turn:
             return None, f"the tangent turned by {turn:.3g} rad"
+        if self.eq.weight != 1.0:
+            # weighted, a jump onto a nearby branch can turn the orbit's direction a lot and
+            # the weighted tangent, dominated by the parameter, little
+            plain = _angle(self.eq.plain(new.tangent), self.eq.plain(point.tangent))
+            if plain > self.settings.max_turn:
+                return None, f"the unweighted tangent turned by {plain:.3g} rad"
         return new, ""
 
     def locate(self, index, before: BranchPoint, after: BranchPoint, name: str, kind: str):

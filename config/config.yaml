@@ -291,8 +291,9 @@ cycles:
     locate_tol: 1.0e-3    # bisection of a bifurcation (arclength)
     switch_doublings: 1   # follow the doubled branch of a period doubling
     rms_state: true       # the orbit's part of a step by its RMS over the 4 x 510 unknowns: in
-                          # the Euclidean norm a step of 0.1 moved mubar by 0.3 % at sigma 0.75,
-                          # mubar 9.57e4 (|dz / d ln mubar| about 30)
+                          # the Euclidean norm steps of 0.03 moved mubar by 0.1 % each at sigma
+                          # 0.75, mubar 9.57e4 (|dz / d ln mubar| about 30); max_turn bounds the
+                          # unweighted tangent's turn too (docs/orbits.md, "Branches")
 
 # Local vs non-local (Rotne-Prager) drag at a few points (the paper's comparison).
 drag_comparison:

@@ -315,3 +315,15 @@ def test_rms_state_bounds_the_turn_of_the_unweighted_tangent():
     assert any("unweighted tangent turned" in why for _, why in branch.failures)
     for p in branch.points:
         np.testing.assert_allclose(p.orbit[0], g(p.parameter), rtol=0, atol=1e-10)
+
+
+def test_time_budget_ends_a_branch_with_its_reason():
+    x0 = -0.3
+    settings = ArclengthSettings(bounds=(-0.5, 0.5), max_time_s=0.0)
+    (branch,) = follow_branches(cubic, np.array([x0]), 1, x0**3 - x0**2, settings=settings)
+    # the budget is looked at before each step: only the start
+    assert len(branch.points) == 1
+    assert branch.message == "time budget of 0 s spent"
+    unbounded = dataclasses.replace(settings, max_time_s=math.inf)
+    (free,) = follow_branches(cubic, np.array([x0]), 1, x0**3 - x0**2, settings=unbounded)
+    assert free.message.startswith("left the bounds")

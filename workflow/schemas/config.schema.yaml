@@ -448,6 +448,11 @@ properties:
           max_turn: {type: number, exclusiveMinimum: 0, default: 0.3}
           locate_tol: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
           max_points: {type: integer, minimum: 1, default: 300}
+          max_time_s:
+            description: wall time per branch at most [s] (null - no bound)
+            type: [number, "null"]
+            exclusiveMinimum: 0
+            default: null
           steps_per_period: {type: integer, minimum: 1, default: 1}
           n_shoot: {type: integer, minimum: 1, default: 1}
           switch_doublings: {type: integer, minimum: 0, default: 0}

@@ -250,7 +250,9 @@ class ArclengthSettings:
     tangents; a larger one rejects the step (a jump to another branch).
     tol, max_iter: the corrector's relative residual and iterations.
     locate_tol: arclength width to which a bifurcation is bisected.
-    max_points: points per branch at most. bounds: ``(low, high)`` of
+    max_points: points per branch at most. max_time_s: wall time per branch
+    at most [s], checked before each step (a bound on a job's time; a branch
+    cut by it says so). bounds: ``(low, high)`` of
     ``lambda``; the branch ends at the first point outside. rms_state: measure the
     orbit's part of the arclength by its root mean square over the ``m n`` shooting
     unknowns instead of its Euclidean norm (weight ``1 / sqrt(m n)``), so that a step
@@ -269,6 +271,7 @@ class ArclengthSettings:
     max_iter: int = 20
     locate_tol: float = 1e-6
     max_points: int = 500
+    max_time_s: float = math.inf
     bounds: tuple[float, float] = (-math.inf, math.inf)
     rms_state: bool = False
 
@@ -396,7 +399,11 @@ class _Follower:
         low, high = cfg.bounds
         branch.points.append(first)
         h = cfg.step
+        started = time.perf_counter()
         while len(branch.points) < cfg.max_points:
+            if time.perf_counter() - started > cfg.max_time_s:
+                branch.message = f"time budget of {cfg.max_time_s:g} s spent"
+                return branch
             last = branch.points[-1]
             new, why = self.step_from(last, h)
             if new is None:

@@ -59,6 +59,7 @@ BRANCH_DEFAULTS: dict[str, Any] = {
     "max_turn": 0.3,
     "locate_tol": 1.0e-4,
     "max_points": 300,
+    "max_time_s": None,
     "steps_per_period": 1,
     "n_shoot": 1,
     "switch_doublings": 0,
@@ -186,6 +187,7 @@ def _settings(p, mubar_first: float, mubar_last: float) -> ArclengthSettings:
         max_iter=int(p["max_iter"]),
         locate_tol=float(p["locate_tol"]),
         max_points=int(p["max_points"]),
+        max_time_s=math.inf if p["max_time_s"] is None else float(p["max_time_s"]),
         bounds=(mubar_first * (1.0 - float(p["below"])), mubar_last * (1.0 + float(p["above"]))),
         rms_state=bool(p["rms_state"]),
     )

@@ -459,7 +459,8 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
                        edgecolors="k", linewidths=1.3, zorder=4)  # fmt: skip
             low = float(branches["bifurcation_mubar_low"].values[j])
             high = float(branches["bifurcation_mubar_high"].values[j])
-            ax.annotate(f"{kind}\n{low:.5g}-{high:.5g}", (x, y), xytext=(6, 6),
+            # crossings close in mubar would stack their labels: step them apart
+            ax.annotate(f"{kind}\n{low:.5g}-{high:.5g}", (x, y), xytext=(6, 6 - 22 * (j % 4)),
                         textcoords="offset points", fontsize=7)  # fmt: skip
     if not branches.sizes["branch"]:
         for a in (ax, ax_m):
@@ -494,6 +495,10 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
     ax_m.set_title("leading multipliers (1: the unit circle)", fontsize=10)
     if ax_m.get_legend_handles_labels()[0]:
         ax_m.legend(fontsize=7)
+    if mubar.size:
+        # the grid rows' lines span the column; the branches may cover a small part of it
+        for a in (ax, ax_m):
+            a.set_xlim(float(mubar.min()) / 1.15, float(mubar.max()) * 1.15)
     for a in (ax, ax_m):
         low, high = a.get_xlim()
         if high > 10.0 * low:  # minor labels of a short log axis are its only labels

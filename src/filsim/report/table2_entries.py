@@ -215,11 +215,12 @@ def classify_table2(cycle_files, p_max: int, straight_files=()) -> list[dict]:
     """
     from ..io import grid_point, read_dataset
     from ..orbits.straight import straight_summary
+    from ..scene import grid_label
 
     straight = {}
     for path in straight_files:
         ds = read_dataset(path)
-        straight[grid_point(ds)] = straight_summary(ds)
+        straight[tuple(grid_label(v) for v in grid_point(ds))] = straight_summary(ds)
     rows = []
     for path in cycle_files:
         ds = read_dataset(path)
@@ -241,17 +242,15 @@ def classify_table2(cycle_files, p_max: int, straight_files=()) -> list[dict]:
             row.update(_classify(ds, int(period), p_max, returns))
             row["straight"] = ""
             if period == 1 and straight:
-                _with_straight(row, _straight_of(straight, mubar, sigma))
+                key = (grid_label(mubar), grid_label(sigma))
+                if key not in straight:
+                    raise ValueError(
+                        f"no straight fixed point file for mubar {mubar:g}, sigma {sigma:g}"
+                    )
+                _with_straight(row, straight[key])
             rows.append(row)
     rows.sort(key=lambda r: (r["mubar"], r["sigma"], r["period"]))
     return rows
-
-
-def _straight_of(straight: dict, mubar: float, sigma: float) -> dict:
-    for (mu, sg), summary in straight.items():
-        if abs(mu - mubar) <= 1e-6 * mu and abs(sg - sigma) <= 1e-9:
-            return summary
-    raise ValueError(f"no straight fixed point file for mubar {mubar:g}, sigma {sigma:g}")
 
 
 def _with_straight(row: dict, summary: dict) -> None:

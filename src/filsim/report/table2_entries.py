@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..orbits.stages import PAPER_ACCEPT
-from .tables import _atomic_csv, _atomic_text, _paper_cell
+from .tables import _atomic_csv, _atomic_text, _fmt_multipliers, _paper_cell
 
 CONFIRMED = "confirmed"
 SHORTER = "converged to a shorter period"
@@ -71,13 +71,6 @@ def _stable(mult, straight: bool) -> bool | None:
         if not mult.size:
             return None
     return bool(np.max(np.abs(mult)) < 1.0)
-
-
-def _fmt_multipliers(mult, n=3) -> str:
-    def one(m):
-        return f"{m.real:.4g}" if abs(m.imag) <= 1e-12 * max(abs(m), 1e-300) else f"{m:.4g}"
-
-    return " ".join(one(m) for m in mult[:n]) if mult.size else "-"
 
 
 def _returns_of(ds) -> dict[int, float]:

@@ -50,6 +50,13 @@ def _atomic_csv(path, rows, fields, float_format: str | None = None) -> None:
     _atomic_text(path, buf.getvalue())
 
 
+def _fmt_multipliers(mult, n=3) -> str:
+    def one(m):
+        return f"{m.real:.4g}" if abs(m.imag) <= 1e-12 * max(abs(m), 1e-300) else f"{m:.4g}"
+
+    return " ".join(one(m) for m in mult[:n]) if mult.size else "-"
+
+
 def _range(lo: float, hi: float, fmt: str = "{:.3g}") -> str:
     return fmt.format(lo) if lo == hi else f"{fmt.format(lo)} - {fmt.format(hi)}"
 
@@ -532,7 +539,7 @@ def branch_summary_rows(branch_files) -> list[dict]:
                         ds["bifurcation_multiplier_real"].values[k],
                         ds["bifurcation_multiplier_imag"].values[k],
                     )
-                    text = f"{mult.real:.4g}" if abs(mult.imag) < 1e-12 else f"{mult:.4g}"
+                    text = _fmt_multipliers(np.array([mult]))
                     named.append(
                         f"{ds['bifurcation_kind'].values[k]} at "
                         f"{float(ds['bifurcation_mubar'].values[k]):.4g} ({text})"

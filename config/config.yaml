@@ -274,10 +274,12 @@ cycles:
     rtol: 1.0e-12         # CPU per cell at N = 256), with its multipliers (Arnoldi, n_eig) for
     method: ndf           # table II's period-1 entries; the NDF's steps frozen, so that its
     n_eig: 6              # tangent is the map's exact derivative
-  branches:               # results/branches/sigma{sigma}.nc: every period-1 orbit converged at the
-                          # smallest mubar of a column, followed up it by pseudo-arclength in
-                          # ln mubar (the straight fixed point is skipped: a family over the
-                          # orientation, where the arclength system is singular). Each point
+  branches:               # results/branches/sigma{sigma}.nc: the period-1 orbits converged in a
+                          # column followed along it by pseudo-arclength in ln mubar: those of
+                          # its lowest row with one up through it, those of later rows that no
+                          # branch passes one row down and up (rows_around 1; reach_tol 2e-2),
+                          # the straight fixed point skipped (a family over the orientation,
+                          # where the arclength system is singular). Each point
                           # takes the dense Jacobian of its segments (2N - 2 = 510 tangent
                           # directions): rodas4's tangent costs 0.54 s of CPU per direction and
                           # period at mubar 3.35e4, rtol 1e-10, the NDF's 6 ms (32 at once)

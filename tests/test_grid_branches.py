@@ -1,8 +1,10 @@
-"""Period-1 orbits followed up a sigma column (filsim.orbits.grid_branches).
+"""Period-1 orbits followed along a sigma column (filsim.orbits.grid_branches).
 
-The starts of a column from hand-made cycle files of 8 beads (the straight filament,
-a buckled shape and its image under the rotation by pi), and, marked slow, a buckled
-period-1 orbit of 32 beads at mubar 3.35e4 followed a few points up the column.
+The starts of a row from hand-made cycle files of 8 beads (the straight filament,
+a buckled shape and its image under the rotation by pi); the column's plan (which
+rows' orbits start branches, in which directions and bounds, and which lie on an
+earlier branch) with a follower that draws known families; and a buckled period-1
+orbit of 32 beads at mubar 3.35e4 followed a few points up the column.
 """
 
 from __future__ import annotations
@@ -20,11 +22,14 @@ from filsim.orbits.grid_branches import (
     DUPLICATE,
     FOLLOWED,
     NO_START,
+    REACHED,
     STRAIGHT,
     STRAIGHT_ANGLE,
+    branch_distance,
     branches_to_file,
-    column_starts,
     follow_column,
+    row_bounds,
+    row_starts,
 )
 from filsim.orbits.maps import ShapeMap
 from filsim.orbits.search import cycles_dataset
@@ -72,16 +77,17 @@ def test_starts_skip_the_straight_fixed_point_and_duplicates(tmp_path):
         orbit(0.5 * bent, 1.0, residual=1e-7),
     ]
     ds = read_dataset(cycle_file(tmp_path, "first", files, 3.35e4))
-    starts, followed = column_starts(ds, BRANCH_DEFAULTS)
+    starts, followed = row_starts(ds, BRANCH_DEFAULTS, row=2)
     assert [s.status for s in starts] == [STRAIGHT, FOLLOWED, DUPLICATE, DUPLICATE, FOLLOWED]
     assert [s.cycle for s in starts] == [0, 1, 2, 3, 4]
+    assert {s.row for s in starts} == {2} and {s.mubar for s in starts} == {3.35e4}
     assert "straight filament" in starts[0].reason and "singular" in starts[0].reason
     assert starts[0].max_turning_angle <= STRAIGHT_ANGLE
     assert starts[0].multipliers == "1 0.3"
     assert "cycle 1" in starts[2].reason and "cycle 1" in starts[3].reason
     assert len(followed) == 2 and np.allclose(followed[0][: N - 2], bent)
-    none, _ = column_starts(read_dataset(cycle_file(tmp_path, "none", files[5:], 3.35e4)), {})
-    assert [s.status for s in none] == [NO_START] and none[0].cycle == -1
+    none, _ = row_starts(read_dataset(cycle_file(tmp_path, "none", files[5:], 3.35e4)), {})
+    assert none == []
 
 
 def test_a_column_whose_first_row_is_straight_gives_no_branch(tmp_path):
@@ -103,6 +109,123 @@ def test_a_column_whose_first_row_is_straight_gives_no_branch(tmp_path):
     other = cycle_file(tmp_path, "c", [], 4.47e4, sigma=0.75)
     with pytest.raises(ValueError, match="not one sigma column"):
         follow_column([first, other], {})
+    (empty,), branches, _ = follow_column([second], {})
+    assert empty.status == NO_START and empty.cycle == -1 and branches == []
+
+
+def family(z, ratio):
+    """The orbit ``z`` of one mubar on a made-up branch: its turning angles grow as
+    sqrt(mubar), ``ratio`` being the mubar over z's."""
+    out = np.array(z, dtype=np.float64)
+    out[: N - 2] *= math.sqrt(ratio)
+    return out
+
+
+def drawing_follower(calls, fold=5.0e4):
+    """A follower that draws :func:`family` from the start in steps of 0.05 in ln mubar,
+    in ln(mubar / mubar_first), to its first point outside the bounds or, from below
+    ``fold``, to a made-up fold there; it records each call."""
+    from filsim.orbits.arclength import Branch
+    from filsim.orbits.bifurcations import BranchPoint
+
+    def follow(scene, z, mubar_from, mubar_first, direction, settings):
+        calls.append((mubar_from, direction, settings.bounds))
+        branch = Branch(period=1, segments=[1])
+        low, high = settings.bounds
+        mubar, s = mubar_from, 0.0
+        while True:
+            at = family(z, mubar / mubar_from)
+            branch.points.append(BranchPoint(
+                math.log(mubar / mubar_first), s, at[None], np.zeros(at.size + 1), at[None],
+                np.array([0.5 + 0j]), 1, 1e-12, 2, 0.0,
+            ))  # fmt: skip
+            if not low <= mubar <= high:
+                branch.message = "left the bounds"
+                return [branch]
+            if mubar_from < fold <= mubar:
+                branch.message = "fold"
+                return [branch]
+            mubar *= math.exp(0.05 * direction)
+            s += 0.05
+
+    return follow
+
+
+def test_the_column_plan_chains_branches_through_the_rows(tmp_path):
+    """Rows 3.35e4, 4.47e4, 6.67e4 and 9.57e4 of one family of orbits, a second orbit
+    at 4.47e4 and the straight filament at the top. The first row's orbit goes up
+    alone, to a fold at 5e4, passing the family's orbit at 4.47e4 (on it); the second
+    orbit is followed down and up, one row each way; the family's orbit at 6.67e4,
+    which no branch passes, down to 4.47e4 and up through the last row, passing the
+    orbit at 9.57e4 (on it). All branches are in ln(mubar / 3.35e4)."""
+    bent = 0.2 * np.sin(np.linspace(0.3, 2.8, N - 2))
+    z0 = orbit(bent, 1.2).z_star
+    grid = [3.35e4, 4.47e4, 6.67e4, 9.57e4]
+    rows = [
+        [orbit(bent, 1.2)],
+        [orbit(family(z0, grid[1] / grid[0])[: N - 2], 1.2), orbit(-0.5 * bent, 0.3)],
+        [orbit(family(z0, grid[2] / grid[0])[: N - 2], 1.2)],
+        [orbit(family(z0, grid[3] / grid[0])[: N - 2], 1.2),
+         orbit(np.zeros(N - 2), 0.5, floquet=(1.0,))],
+    ]  # fmt: skip
+    files = [
+        cycle_file(tmp_path, f"r{i}", r, m) for i, (r, m) in enumerate(zip(rows, grid, strict=True))
+    ]
+    calls = []
+    starts, branches, info = follow_column(files[::-1], {}, follow=drawing_follower(calls))
+    assert [(s.row, s.cycle, s.status) for s in starts] == [
+        (0, 0, FOLLOWED), (1, 0, REACHED), (1, 1, FOLLOWED), (2, 0, FOLLOWED),
+        (3, 0, REACHED), (3, 1, STRAIGHT),
+    ]  # fmt: skip
+    low = grid[0] * (1 - BRANCH_DEFAULTS["below"])
+    assert calls == [
+        (grid[0], 1.0, (low, grid[3])),
+        (grid[1], 1.0, (low, grid[2])), (grid[1], -1.0, (low, grid[2])),
+        (grid[2], 1.0, (grid[1], grid[3])), (grid[2], -1.0, (grid[1], grid[3])),
+    ]  # fmt: skip
+    assert [s.branches for s in starts if s.status == FOLLOWED] == [[0], [1, 2], [3, 4]]
+    assert [b.origin for b in branches] == [
+        "mubar 33500, up", "mubar 44700, up", "mubar 44700, down", "mubar 66700, up",
+        "mubar 66700, down",
+    ]  # fmt: skip
+    # on a branch: the interpolated family is close; the nearest branch is named
+    assert starts[1].nearest_branch == 0 and starts[1].branch_distance < 1e-3
+    assert starts[4].nearest_branch == 3 and "branch 3" in starts[4].reason
+    # the second orbit is far from the first branch; nothing passes 6.67e4 before row 2
+    assert starts[2].branch_distance > 0.1 and math.isinf(starts[3].branch_distance)
+    assert branches[3].points[0].parameter == pytest.approx(math.log(grid[2] / grid[0]))
+    ds = grid_branches_dataset_of(starts, branches, info)
+    assert list(ds["branch_rows"].values) == [2, 1, 2, 2, 2]  # 1: up from 4.47e4 to the fold
+    assert list(ds["start_row"].values) == [0, 1, 1, 2, 3, 3]
+    assert np.isnan(ds["start_branch_distance"].values[0])
+    assert [str(v) for v in ds["start_status"].values].count(REACHED) == 2
+    # the distance of a point from a branch that does not reach its parameter
+    assert math.isinf(branch_distance(ShapeMap(Scene.from_dict(SCENE)), branches[0], 1.0, z0))
+    # with rows_around null every start may cover the whole column
+    calls.clear()
+    follow_column(files, {"rows_around": None}, follow=drawing_follower(calls))
+    assert {bounds for _, _, bounds in calls} == {(low, grid[3])}
+
+
+def grid_branches_dataset_of(starts, branches, info):
+    from filsim.orbits.grid_branches import grid_branches_dataset
+
+    return grid_branches_dataset(starts, branches, info["mubars"], info["sigma"])
+
+
+def test_row_bounds():
+    """From the lowest row with an orbit to follow: up through the column; from others,
+    rows_around rows each way, the column's ends where those are past them."""
+    grid = [1.0, 2.0, 4.0, 8.0, 16.0]
+    p = BRANCH_DEFAULTS | {"below": 0.5, "above": 0.25}
+    assert row_bounds(p, grid, 0, lead=True) == (0.5, 20.0)
+    assert row_bounds(p, grid, 2, lead=True) == (2.0, 20.0)
+    assert row_bounds(p, grid, 2) == (2.0, 8.0)
+    assert row_bounds(p, grid, 1) == (0.5, 4.0)
+    assert row_bounds(p | {"rows_around": 2}, grid, 3) == (2.0, 20.0)
+    assert row_bounds(p | {"rows_around": None}, grid, 3) == (0.5, 20.0)
+    with pytest.raises(ValueError, match="rows_around"):
+        row_bounds(p | {"rows_around": 0}, grid, 3)
 
 
 @pytest.mark.parametrize(
@@ -142,8 +265,30 @@ def test_a_buckled_orbit_followed_up_the_column(tmp_path, jvp_integrator):
     # the start's multipliers are those of the search's orbit
     lead = abs(complex(ds["floquet_real"].values[0, 0], ds["floquet_imag"].values[0, 0]))
     assert lead == pytest.approx(abs(found.floquet[0]), rel=1e-4)
-    # rows reached: the first, and the second only if the branch got above 4.47e4
-    assert int(ds["branch_rows_reached"].values[0]) == 1 + int(mubar.max() >= 4.47e4)
+    # rows spanned: the first, and the second only if the branch got above 4.47e4
+    assert int(ds["branch_rows"].values[0]) == 1 + int(mubar.max() >= 4.47e4)
+    assert str(ds["branch_origin"].values[0]) == "mubar 33500, up"
+    if jvp_integrator == "ndf":
+        # the same branch in ln(mubar / 3.0e4): the start at ln(3.35e4 / 3.0e4), every point
+        # the same orbit at the same mubar (the parameter's difference step is that of p = 0)
+        from filsim.orbits.arclength import filament_branches
+
+        again = filament_branches(
+            fmap.scene, z, 1, 3.35e4, settings=info_settings(ds, 3), log_mubar=True,
+            log_reference=3.0e4, jvp_integrator="ndf",
+        )[0]  # fmt: skip
+        shifted = np.array([pt.parameter for pt in again.points]) - math.log(3.35e4 / 3.0e4)
+        assert np.allclose(shifted, ds["log_mubar_ratio"].values[:3], rtol=0, atol=1e-9)
+        assert np.allclose(again.points[-1].orbit[0], ds["state"].values[2], rtol=0, atol=1e-7)
+
+
+def info_settings(ds, points):
+    from filsim.orbits.arclength import ArclengthSettings
+
+    return ArclengthSettings(
+        step=0.02, max_step=0.05, locate_tol=1e-2, max_points=points, tol=1e-9,
+        bounds=(3.35e4 * 0.5, 4.47e4),
+    )  # fmt: skip
 
 
 def test_dataset_and_figure_of_branches_in_log_parameter(tmp_path):
@@ -170,8 +315,9 @@ def test_dataset_and_figure_of_branches_in_log_parameter(tmp_path):
     branches = follow_branches(logistic, np.array([0.6]), 1, 0.0, settings=settings,
                                switch_doublings=1)  # fmt: skip
     assert [b.period for b in branches] == [1, 2]
-    starts = [Start(cycle=0, status=FOLLOWED, reason="", branches=[0, 1]),
-              Start(cycle=1, status=STRAIGHT, reason="a reason")]  # fmt: skip
+    starts = [Start(cycle=0, status=FOLLOWED, reason="", branches=[0, 1], mubar=2.8),
+              Start(cycle=1, status=STRAIGHT, reason="a reason", mubar=2.8),
+              Start(cycle=0, status=REACHED, reason="on branch 0", row=1, mubar=3.0)]  # fmt: skip
     grid = [2.8, 3.0, 3.2, 3.4]
     ds = grid_branches_dataset(starts, branches, grid, 1.0, {"title": "t"})
     write_dataset(ds, tmp_path / "b.nc")
@@ -181,31 +327,36 @@ def test_dataset_and_figure_of_branches_in_log_parameter(tmp_path):
     (flip,) = np.flatnonzero(back["bifurcation_kind"].values == PERIOD_DOUBLING)[:1]
     assert back["bifurcation_mubar_low"].values[flip] <= 3.0
     assert back["bifurcation_mubar_high"].values[flip] >= 3.0
-    tops = [back["mubar"].values[back["point_branch"].values == b].max() for b in (0, 1)]
-    assert list(back["branch_rows_reached"].values) == [sum(m <= t for m in grid) for t in tops]
+    spans = [back["mubar"].values[back["point_branch"].values == b] for b in (0, 1)]
+    tops = [span.max() for span in spans]
+    assert list(back["branch_rows"].values) == [
+        sum(span.min() <= m <= span.max() for m in grid) for span in spans
+    ]
     assert list(back["branch_start"].values) == [0, 0]
-    assert [str(v) for v in back["start_status"].values] == [FOLLOWED, STRAIGHT]
+    assert [str(v) for v in back["start_status"].values] == [FOLLOWED, STRAIGHT, REACHED]
     # the summary table: one row per branch, one per start not followed
     from filsim.report.tables import write_branch_summary
 
     ds.attrs["branches.sigma"] = 1.0
     write_dataset(ds, tmp_path / "b.nc")
     rows = write_branch_summary([tmp_path / "b.nc"], tmp_path / "summary.csv")
-    assert [(r["start"], r.get("branch"), r["status"]) for r in rows] == [
-        (0, 0, FOLLOWED), (0, 1, FOLLOWED), (1, None, STRAIGHT)
+    assert [(r["start_mubar"], r["start"], r.get("branch"), r["status"]) for r in rows] == [
+        (2.8, 0, 0, FOLLOWED), (2.8, 0, 1, FOLLOWED), (2.8, 1, None, STRAIGHT),
+        (3.0, 0, None, REACHED),
     ]  # fmt: skip
-    first, doubled, skipped = rows
+    first, doubled, skipped, reached = rows
     assert first["period"] == 1 and doubled["period"] == 2
     assert doubled["origin"].startswith("period doubling of branch 0")
     assert first["points"] + doubled["points"] == back.sizes["point"]
     assert first["mubar_low"] == pytest.approx(2.8) and first["mubar_high"] == tops[0]
-    assert first["rows_reached"] == f"{back['branch_rows_reached'].values[0]} of 4"
+    assert first["rows"] == f"{back['branch_rows'].values[0]} of 4"
     flip_text = f"period doubling at {back['bifurcation_mubar'].values[flip]:.4g} (-1"
     assert flip_text in first["bifurcations"]
     # the fixed point is stable below the flip and unstable above it
     assert 0.0 < float(first["stable_points"]) < 1.0
     assert first["end"] == branches[0].message and skipped["end"] == "a reason"
-    assert (tmp_path / "summary.csv").read_text().startswith("sigma,start,status,branch")
+    assert reached["end"] == "on branch 0"
+    assert (tmp_path / "summary.csv").read_text().startswith("sigma,start_mubar,start,status")
     theta = xr.Dataset({"theta": (("mubar", "sample"), np.zeros((2, 3)))},
                        coords={"mubar": [2.9, 3.1]})  # fmt: skip
     fig = branch_figure(back, theta)
@@ -216,4 +367,6 @@ def test_dataset_and_figure_of_branches_in_log_parameter(tmp_path):
     labels = ax.get_legend_handles_labels()[1]
     assert "stable" in labels and "1 unstable multiplier" in labels
     notes = " ".join(t.get_text() for t in fig.texts)
-    assert "a reason" in notes and "branch 1 (period 2)" in notes
+    assert "straight fixed point" in notes and "at mubar 2.8" in notes
+    assert "mubar 3, cycle 0: on an earlier branch: on branch 0" in notes
+    assert "branch 1 (period 2, period doubling of branch 0" in notes

@@ -171,9 +171,10 @@ if config["cycles"].get("continuation"):
             "../scripts/continuation.py"
 
 
-# Every period-1 orbit converged at a sigma column's smallest mubar, followed up the
-# column by pseudo-arclength (`cycles.branches`; beyond the paper), drawn over fig. 4's
-# Theta where that figure's sigma is the column's.
+# The period-1 orbits converged in a sigma column, followed along it by pseudo-arclength
+# (`cycles.branches`; beyond the paper): the lowest row's up through the column, later
+# rows' not on an earlier branch to their neighbouring rows; drawn over fig. 4's Theta
+# where that figure's sigma is the column's.
 if config["cycles"].get("branches"):
 
     rule branches:
@@ -219,7 +220,7 @@ if config["cycles"].get("branches"):
     publish_table(
         "branch_summary",
         "results/tables/branch_summary.csv",
-        "Branches: every period-1 orbit of a column's first row followed up the column",
+        "Branches: the period-1 orbits of each column followed along it",
         "map",
         "Branches up the sigma columns",
         "branch_summary.rst",

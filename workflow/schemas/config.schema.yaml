@@ -472,6 +472,21 @@ properties:
               unknowns (filsim.orbits.arclength.ArclengthSettings.rms_state)
             type: boolean
             default: false
+          rows_around:
+            description: >
+              grid rows down and up from its row that a branch started at a later row
+              is followed (the lowest row's orbits go up through the column); null -
+              every branch may cover the whole column
+            type: [integer, "null"]
+            minimum: 1
+            default: 1
+          reach_tol:
+            description: >
+              relative distance from an earlier branch (interpolated at its mubar) within
+              which a row's orbit counts as on it and starts no branch of its own
+            type: number
+            exclusiveMinimum: 0
+            default: 2.0e-2
   drag_comparison:
     description: local vs Rotne-Prager drag at a few points (filsim.studies.drag.drag_comparison_to_file)
     type: object

@@ -612,6 +612,7 @@ def filament_branches(
     settings: ArclengthSettings = ArclengthSettings(tol=1e-9),
     switch_doublings: int = 0,
     log_mubar: bool = False,
+    log_reference: float | None = None,
     jvp_integrator: str | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> list[Branch]:
@@ -628,8 +629,10 @@ def filament_branches(
     mubar_from)`` instead, unscaled (a step of 0.01 is 1 % of the current mubar, the
     natural measure on a log-spaced grid; zero at the start, so that ``dF/dp``'s
     difference step stays that of a scaled parameter), and the branches' parameters and
-    brackets are ``ln(mubar / mubar_from)``. ``settings.bounds`` are in mubar either
-    way. The orbit measure is Theta (:func:`filsim.shape.theta`, radians) at the orbit's
+    brackets are ``ln(mubar / mubar_from)``; with ``log_reference`` too, ``ln(mubar /
+    log_reference)`` (one frame for branches started at several mubar, the start at
+    ``ln(mubar_from / log_reference)``). ``settings.bounds`` are in mubar either way.
+    The orbit measure is Theta (:func:`filsim.shape.theta`, radians) at the orbit's
     first period end. The straight filament is a family of fixed points over the
     orientation (a multiplier 1 everywhere), for which the bordered system is singular:
     follow buckled orbits.
@@ -663,17 +666,18 @@ def filament_branches(
 
     start, scale, at = float(mubar_from), abs(float(mubar_from)), map_at
     if log_mubar:
+        reference = float(mubar_from if log_reference is None else log_reference)
+        if not reference > 0:
+            raise ValueError(f"`log_reference` must be positive, got {log_reference}")
         low, high = settings.bounds
         settings = dataclasses.replace(
             settings,
-            bounds=tuple(
-                math.log(b / float(mubar_from)) if b > 0 else -math.inf for b in (low, high)
-            ),
+            bounds=tuple(math.log(b / reference) if b > 0 else -math.inf for b in (low, high)),
         )
-        start, scale = 0.0, 1.0
+        start, scale = math.log(float(mubar_from) / reference), 1.0
 
         def at(log_ratio):
-            return map_at(float(mubar_from) * math.exp(log_ratio))
+            return map_at(reference * math.exp(log_ratio))
 
     return follow_branches(
         at,

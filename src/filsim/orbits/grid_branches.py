@@ -1,12 +1,21 @@
-"""The period-1 orbits of a sigma column followed up through the grid's mubar rows.
+"""The period-1 orbits of a sigma column followed through the grid's mubar rows.
 
-Every period-1 orbit that the cycle search converged at the smallest mubar of
-a sigma column is followed in mubar by pseudo-arclength
+Every period-1 orbit that the cycle search converged in a sigma column is
+followed in mubar by pseudo-arclength
 (:func:`~filsim.orbits.arclength.filament_branches`, in ``ln mubar``, so that a
-step is a fixed fraction of mubar on the log-spaced grid) up through the
-column's rows, or to where it ends (a fold where it turns back, a bifurcation
-off it, or its map failing), and the bifurcations on the way are named. The
-backend of the workflow's ``branches`` rule.
+step is a fixed fraction of mubar on the log-spaced grid), and the
+bifurcations on the way are named. The backend of the workflow's ``branches``
+rule.
+
+The rows are taken from the smallest mubar up. The orbits of the first row are
+followed up through the column's rows, or to where they end (a fold where they
+turn back, a bifurcation off them, or their map failing). An orbit of a later
+row that no branch followed so far passes (:data:`REACHED`, within
+``reach_tol`` of a branch interpolated at the row's mubar) starts a branch of
+its own, followed down and up, each direction to ``rows_around`` rows from its
+start (or through the column, with ``rows_around`` null) or to where it ends.
+An orbit that such a branch passes at a later row is counted as reached, not
+started again, so that the branches chain up the column.
 
 Two kinds of start are not followed, each with its reason in the output:
 
@@ -16,9 +25,9 @@ Two kinds of start are not followed, each with its reason in the output:
   space (the orientation and mubar), so the bordered system of pseudo-arclength
   is singular there; the family itself is known at every mubar without
   continuation;
-* a **duplicate**: an orbit within ``duplicate_tol`` of one already followed
-  (two seeds converging to the same orbit, or to its image under the rotation
-  by pi, a symmetry of the shear).
+* a **duplicate**: an orbit within ``duplicate_tol`` of one already taken at
+  its row (two seeds converging to the same orbit, or to its image under the
+  rotation by pi, a symmetry of the shear).
 """
 
 from __future__ import annotations
@@ -68,22 +77,28 @@ BRANCH_DEFAULTS: dict[str, Any] = {
     "duplicate_tol": 1.0e-6,
     "jvp_integrator": None,
     "rms_state": False,
+    "rows_around": 1,
+    "reach_tol": 2.0e-2,
 }
 
 FOLLOWED = "followed"
 STRAIGHT = "skipped: the straight fixed point"
 DUPLICATE = "skipped: duplicate"
-NO_START = "no period-1 orbit converged at the first row"
+REACHED = "on an earlier branch"
+NO_START = "no period-1 orbit converged in the column"
 
 
 @dataclasses.dataclass
 class Start:
-    """One period-1 orbit of the first row: where it came from and what became of it.
+    """One period-1 orbit of a grid row: where it came from and what became of it.
 
-    cycle: its index in the cycle file (-1: none). status: :data:`FOLLOWED`,
-    :data:`STRAIGHT`, :data:`DUPLICATE` or :data:`NO_START`. reason: the
-    status in words, with the numbers behind it. branches: indices of its
-    branches in the output (the followed one first, then any doubled ones).
+    cycle: its index in the row's cycle file (-1: none). row: the grid row
+    (0: the smallest mubar) and mubar: its mubar. status: :data:`FOLLOWED`,
+    :data:`STRAIGHT`, :data:`DUPLICATE`, :data:`REACHED` or :data:`NO_START`.
+    reason: the status in words, with the numbers behind it. branches: indices
+    of its branches in the output (up, then down, each followed by any doubled
+    ones). nearest_branch, branch_distance: the branch followed before it that
+    passes nearest at its mubar, and that relative distance (-1 and inf: none).
     """
 
     cycle: int
@@ -93,6 +108,10 @@ class Start:
     max_turning_angle: float = math.nan
     multipliers: str = ""
     branches: list[int] = dataclasses.field(default_factory=list)
+    row: int = 0
+    mubar: float = math.nan
+    nearest_branch: int = -1
+    branch_distance: float = math.inf
 
 
 def _period1_orbits(ds, tol: float) -> list[int]:
@@ -118,16 +137,17 @@ def _distance(fmap: ShapeMap, a, b) -> float:
     return min(float(np.linalg.norm(fmap.difference(a + s, b))) / scale for s in shifts)
 
 
-def column_starts(first_row, params: dict[str, Any]) -> tuple[list[Start], list[np.ndarray]]:
-    """The starts of a column from its first row's cycle file, and the orbits to follow.
+def row_starts(row_ds, params: dict[str, Any], row: int = 0) -> tuple[list[Start], list]:
+    """The starts of one grid row from its cycle file, and the orbits to follow.
 
-    Returns the :class:`Start` of every converged period-1 orbit (the followed
-    ones without branches yet) and the orbit point of each one to follow, in
-    the order of the followed starts.
+    Returns the :class:`Start` of every converged period-1 orbit (the ones to
+    follow as :data:`FOLLOWED`, without branches yet) and the orbit point of each
+    one to follow, in the order of those starts. A row without one gives no start.
     """
     p = BRANCH_DEFAULTS | dict(params)
-    ds = first_row
+    ds = row_ds
     rest = float(ds.attrs["derived.rest_length"])
+    mubar = float(ds.attrs["derived.mubar"])
     fmap = ShapeMap(scene_from_dataset(ds), jvp_method="fd")
     starts: list[Start] = []
     followed: list[np.ndarray] = []
@@ -140,6 +160,8 @@ def column_starts(first_row, params: dict[str, Any]) -> tuple[list[Start], list[
             "residual": float(ds["residual"].values[k]),
             "max_turning_angle": angle,
             "multipliers": _multipliers_text(ds, k),
+            "row": int(row),
+            "mubar": mubar,
         }
         if angle <= STRAIGHT_ANGLE:
             starts.append(
@@ -172,12 +194,31 @@ def column_starts(first_row, params: dict[str, Any]) -> tuple[list[Start], list[
             continue
         starts.append(Start(status=FOLLOWED, reason="", **common))
         followed.append(z)
-    if not starts:
-        starts.append(Start(cycle=-1, status=NO_START, reason=NO_START))
     return starts, followed
 
 
-def _settings(p, mubar_first: float, mubar_last: float) -> ArclengthSettings:
+def branch_distance(fmap: ShapeMap, branch: Branch, parameter: float, z) -> float:
+    """Relative distance of the point ``z`` from ``branch`` at ``parameter``.
+
+    The branch's first orbit points are interpolated linearly in the parameter
+    between each pair of consecutive points that bracket it (a branch that turns
+    at folds may cross it several times: the nearest crossing counts); ``inf``
+    where the branch does not reach ``parameter``.
+    """
+    best = math.inf
+    pts = branch.points
+    if len(pts) == 1 and pts[0].parameter == parameter:
+        return _distance(fmap, z, pts[0].orbit[0])
+    for a, b in zip(pts, pts[1:], strict=False):
+        lo, hi = sorted((a.parameter, b.parameter))
+        if not lo <= parameter <= hi:
+            continue
+        t = 0.0 if hi == lo else (parameter - a.parameter) / (b.parameter - a.parameter)
+        best = min(best, _distance(fmap, z, (1.0 - t) * a.orbit[0] + t * b.orbit[0]))
+    return best
+
+
+def _settings(p, low: float, high: float) -> ArclengthSettings:
     return ArclengthSettings(
         step=float(p["step"]),
         min_step=float(p["min_step"]),
@@ -188,25 +229,76 @@ def _settings(p, mubar_first: float, mubar_last: float) -> ArclengthSettings:
         locate_tol=float(p["locate_tol"]),
         max_points=int(p["max_points"]),
         max_time_s=math.inf if p["max_time_s"] is None else float(p["max_time_s"]),
-        bounds=(mubar_first * (1.0 - float(p["below"])), mubar_last * (1.0 + float(p["above"]))),
+        bounds=(low, high),
         rms_state=bool(p["rms_state"]),
     )
 
 
-def follow_column(cycle_files, params: dict[str, Any], progress=None):
-    """Follow every period-1 orbit of a column's first row; returns (starts, branches, info).
+def row_bounds(p, mubars, row: int, lead: bool = False) -> tuple[float, float]:
+    """The mubar range a branch started at grid row ``row`` may cover.
+
+    The column: ``below`` (a fraction) under its first row and ``above`` over its
+    last. From a row: ``rows_around`` rows down and up from it (null: the whole
+    column). A ``lead`` start (an orbit of the lowest row with one to follow)
+    goes up through the column. A branch ends at its first point outside, so it
+    passes the bounding rows' mubar.
+    """
+    n = len(mubars)
+    low, high = mubars[0] * (1.0 - float(p["below"])), mubars[-1] * (1.0 + float(p["above"]))
+    if p["rows_around"] is None:
+        return low, high
+    k = int(p["rows_around"])
+    if k < 1:
+        raise ValueError(f"`rows_around` must be at least 1 or null, got {k}")
+    lo_row, hi_row = max(row - k, 0), min(row + k, n - 1)
+    return (
+        low if lo_row == 0 else mubars[lo_row],
+        high if lead or hi_row == n - 1 else mubars[hi_row],
+    )
+
+
+def _filament_follower(p, progress):
+    """``follow(scene, z, mubar_from, mubar_first, direction, settings)`` by
+    :func:`~filsim.orbits.arclength.filament_branches`, in ``ln(mubar / mubar_first)``."""
+
+    def follow(scene, z, mubar_from, mubar_first, direction, settings):
+        return filament_branches(
+            scene,
+            z,
+            1,
+            mubar_from,
+            direction=direction,
+            rtol=float(p["rtol"]),
+            steps_per_period=int(p["steps_per_period"]),
+            n_shoot=int(p["n_shoot"]),
+            settings=settings,
+            switch_doublings=int(p["switch_doublings"]),
+            log_mubar=True,
+            log_reference=mubar_first,
+            jvp_integrator=p["jvp_integrator"],
+            progress=progress,
+        )
+
+    return follow
+
+
+def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=None):
+    """Follow the period-1 orbits of a column's rows; returns (starts, branches, info).
 
     ``cycle_files``: the column's cycle files (any order; the smallest mubar
     is the first row, the largest the last). ``params``: :data:`BRANCH_DEFAULTS`
     (``below``/``above``: how far below the first row, after a fold, and
-    above the last row a branch may go, as fractions). The branches'
-    parameters are ``ln(mubar / mubar_first)``.
+    above the last row a branch may go, as fractions; ``rows_around`` and
+    ``reach_tol``: the module docstring). The branches' parameters are
+    ``ln(mubar / mubar_first)``. ``follow``: the follower (default: the
+    filament's map, :func:`_filament_follower`; tests give their own).
     """
     unknown = sorted(set(params) - set(BRANCH_DEFAULTS))
     if unknown:
         raise ValueError(f"unknown branch settings {unknown}; allowed: {sorted(BRANCH_DEFAULTS)}")
     p = BRANCH_DEFAULTS | dict(params)
     say = progress or (lambda line: None)
+    follow = follow or _filament_follower(p, say)
     rows = sorted((read_dataset(f) for f in cycle_files), key=lambda d: d.attrs["derived.mubar"])
     if not rows:
         raise ValueError("no cycle files")
@@ -214,46 +306,65 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None):
     if len(sigmas) != 1:
         raise ValueError(f"the cycle files are not one sigma column: sigma {sorted(sigmas)}")
     mubars = [float(d.attrs["derived.mubar"]) for d in rows]
-    first = rows[0]
-    starts, orbits = column_starts(first, p)
-    scene = scene_from_dataset(first)
-    settings = _settings(p, mubars[0], mubars[-1])
+    first_scene = scene_from_dataset(rows[0])
+    fmap = ShapeMap(first_scene, jvp_method="fd")
+    reach_tol = float(p["reach_tol"])
+    starts: list[Start] = []
     branches: list[Branch] = []
-    for start in starts:
-        if start.status != FOLLOWED:
-            say(f"cycle {start.cycle}: {start.status} ({start.reason})")
-    for start, z in zip([s for s in starts if s.status == FOLLOWED], orbits, strict=True):
-        say(f"cycle {start.cycle}: following from mubar {mubars[0]:.6g} (multipliers "
-            f"{start.multipliers})")  # fmt: skip
-        got = filament_branches(
-            scene,
-            z,
-            1,
-            mubars[0],
-            rtol=float(p["rtol"]),
-            steps_per_period=int(p["steps_per_period"]),
-            n_shoot=int(p["n_shoot"]),
-            settings=settings,
-            switch_doublings=int(p["switch_doublings"]),
-            log_mubar=True,
-            jvp_integrator=p["jvp_integrator"],
-            progress=say,
-        )
-        start.branches = list(range(len(branches), len(branches) + len(got)))
-        branches.extend(got)
-        for b in got:
-            say(f"  branch of period {b.period} ({b.origin}): {len(b.points)} points, "
-                f"{len(b.bifurcations)} bifurcations; {b.message}")  # fmt: skip
-    info = {"mubars": mubars, "sigma": sigmas.pop(), "scene": scene, "settings": settings}
+    lead_row = None
+    for i, ds in enumerate(rows):
+        row, orbits = row_starts(ds, p, row=i)
+        todo = iter(orbits)
+        parameter = math.log(mubars[i] / mubars[0])
+        for start in row:
+            starts.append(start)
+            tag = f"mubar {mubars[i]:.6g}, cycle {start.cycle}"
+            if start.status != FOLLOWED:
+                say(f"{tag}: {start.status} ({start.reason})")
+                continue
+            z = next(todo)
+            near = [(j, branch_distance(fmap, b, parameter, z)) for j, b in enumerate(branches)]
+            j, d = min(near, key=lambda jd: jd[1], default=(-1, math.inf))
+            start.nearest_branch, start.branch_distance = j, d
+            if d <= reach_tol:
+                start.status = REACHED
+                start.reason = (f"within {d:.2g} of branch {j} at this mubar (interpolated "
+                                f"between its points; reach_tol {reach_tol:g})")  # fmt: skip
+                say(f"{tag}: {start.reason}")
+                continue
+            lead_row = i if lead_row is None else lead_row
+            low, high = row_bounds(p, mubars, i, lead=i == lead_row)
+            scene = scene_from_dataset(ds)
+            for direction in (1.0,) if i == 0 else (1.0, -1.0):
+                way = "up" if direction > 0 else "down"
+                say(f"{tag}: following {way} within mubar {low:.6g}-{high:.6g} "
+                    f"(multipliers {start.multipliers})")  # fmt: skip
+                got = follow(scene, z, mubars[i], mubars[0], direction, _settings(p, low, high))
+                for b in got:
+                    if b.origin == "start":
+                        b.origin = f"mubar {mubars[i]:.6g}, {way}"
+                    say(f"  branch of period {b.period} ({b.origin}): {len(b.points)} points, "
+                        f"{len(b.bifurcations)} bifurcations; {b.message}")  # fmt: skip
+                start.branches.extend(range(len(branches), len(branches) + len(got)))
+                branches.extend(got)
+    if not starts:
+        starts.append(Start(cycle=-1, status=NO_START, reason=NO_START, row=-1))
+    info = {
+        "mubars": mubars,
+        "sigma": sigmas.pop(),
+        "scene": first_scene,
+        "settings": _settings(p, *row_bounds(p, mubars, 0, lead=True)),
+    }
     return starts, branches, info
 
 
-def _reached_rows(branch: Branch, mubars, mubar_first: float) -> int:
-    """Grid rows from the first up to the largest mubar the branch reached."""
+def _rows_spanned(branch: Branch, mubars, mubar_first: float) -> int:
+    """Grid rows whose mubar lies within the range the branch covered."""
     if not branch.points:
         return 0
-    top = max(mubar_first * math.exp(pt.parameter) for pt in branch.points)
-    return int(sum(m <= top * (1.0 + 1e-12) for m in mubars))
+    covered = [mubar_first * math.exp(pt.parameter) for pt in branch.points]
+    low, high = min(covered) * (1.0 - 1e-12), max(covered) * (1.0 + 1e-12)
+    return int(sum(low <= m <= high for m in mubars))
 
 
 def branches_to_file(cycle_files, params: dict[str, Any], output: str | Path, progress=None):
@@ -278,10 +389,12 @@ def grid_branches_dataset(starts, branches, mubars, sigma, attrs=None, settings=
     :func:`~filsim.orbits.branch_data.branches_dataset` in ``log_mubar_ratio =
     ln(mubar / mubars[0])``, with ``mubar`` per point and the bifurcations'
     ``bifurcation_mubar``/``_mubar_low``/``_mubar_high``, ``branch_start`` (the
-    start of each branch), ``branch_rows_reached`` (grid rows from the first up
-    to the largest mubar it reached) and, per start (dimension ``start``),
-    ``start_cycle``, ``start_status``, ``start_reason``, ``start_residual``,
-    ``start_max_turning_angle``, ``start_multipliers``.
+    start of each branch), ``branch_rows`` (grid rows within its mubar range)
+    and, per start (dimension ``start``: a grid row's period-1 orbit),
+    ``start_cycle``, ``start_row``, ``start_mubar``, ``start_nearest_branch``,
+    ``start_branch_distance`` (NaN: no branch before it), ``start_status``,
+    ``start_reason``, ``start_residual``, ``start_max_turning_angle``,
+    ``start_multipliers``.
     """
     first = float(mubars[0])
     out = dict(attrs or {})
@@ -307,33 +420,41 @@ def grid_branches_dataset(starts, branches, mubars, sigma, attrs=None, settings=
     for s, start in enumerate(starts):
         owner[start.branches] = s
     ds["branch_start"] = ("branch", owner)
-    ds["branch_start"].attrs["long_name"] = "start (orbit of the first row) of the branch"
-    ds["branch_rows_reached"] = (
+    ds["branch_start"].attrs["long_name"] = "start (a grid row's orbit) of the branch"
+    ds["branch_rows"] = (
         "branch",
-        np.array([_reached_rows(b, mubars, first) for b in branches], dtype=np.int32),
+        np.array([_rows_spanned(b, mubars, first) for b in branches], dtype=np.int32),
     )
-    ds["branch_rows_reached"].attrs["long_name"] = (
-        "grid rows from the first up to the largest mubar the branch reached"
-    )
+    ds["branch_rows"].attrs["long_name"] = "grid rows within the mubar range of the branch"
     columns = {
-        "start_cycle": (np.int32, "cycle index in the first row's cycle file (-1: none)"),
+        "start_cycle": (np.int32, "cycle index in its row's cycle file (-1: none)"),
+        "start_row": (np.int32, "grid row of the orbit (0: the smallest mubar; -1: none)"),
+        "start_mubar": (np.float64, "mubar of the orbit's row"),
+        "start_nearest_branch": (np.int32, "branch followed before it nearest at its mubar"),
+        "start_branch_distance": (np.float64, "relative distance of that branch there"),
         "start_status": (str, "followed, or why not"),
         "start_reason": (str, "the status with its numbers"),
         "start_residual": (np.float64, "relative residual of the converged orbit"),
         "start_max_turning_angle": (np.float64, "largest |turning angle| of the orbit [rad]"),
         "start_multipliers": (str, "its Floquet multipliers from the cycle search"),
     }
-    fields = ("cycle", "status", "reason", "residual", "max_turning_angle", "multipliers")
+    fields = ("cycle", "row", "mubar", "nearest_branch", "branch_distance", "status", "reason",
+              "residual", "max_turning_angle", "multipliers")  # fmt: skip
     for (name, (dtype, text)), field in zip(columns.items(), fields, strict=True):
-        ds[name] = ("start", np.array([getattr(s, field) for s in starts], dtype=dtype))
+        values = np.array([getattr(s, field) for s in starts], dtype=dtype)
+        if dtype is np.float64:
+            values[~np.isfinite(values)] = np.nan
+        ds[name] = ("start", values)
         ds[name].attrs["long_name"] = text
     ds = ds.assign_coords(start=np.arange(len(starts)))
-    for name in ("mubar", "bifurcation_mubar", "bifurcation_mubar_low", "bifurcation_mubar_high"):
+    for name in ("mubar", "bifurcation_mubar", "bifurcation_mubar_low", "bifurcation_mubar_high",
+                 "start_mubar"):  # fmt: skip
         ds[name].attrs["units"] = "1"
     ds.attrs["title"] = "filsim branches of the period-1 orbits of a sigma column"
     ds.attrs["summary"] = (
-        "Every period-1 orbit converged at the smallest mubar of a sigma column, followed up "
-        "the column by pseudo-arclength in ln mubar, with its stability, the bifurcations on "
-        "it and the starts that were not followed (the straight fixed point, duplicates)."
+        "Every period-1 orbit converged in a sigma column and not on an earlier branch, "
+        "followed along the column by pseudo-arclength in ln mubar (those of its lowest row "
+        "up through it), with its stability, the bifurcations on it and the starts that were "
+        "not followed (the straight fixed point, duplicates, orbits on earlier branches)."
     )
-    return complete_cf(ds, {"start": "start index (a period-1 orbit of the first row)"})
+    return complete_cf(ds, {"start": "start index (a period-1 orbit of a grid row)"})

@@ -466,15 +466,24 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
         for a in (ax, ax_m):
             a.text(0.5, 0.5, "no branch followed", transform=a.transAxes, ha="center",
                    va="center", fontsize=11, color="0.3")  # fmt: skip
-    notes = []
+    notes, straight = [], []
     for s in range(branches.sizes.get("start", 0)):
         status = str(branches["start_status"].values[s])
         cycle = int(branches["start_cycle"].values[s])
-        if status != "followed":
+        where = f"mubar {float(branches['start_mubar'].values[s]):.4g}, cycle {cycle}"
+        if status.startswith("skipped: the straight"):
+            straight.append(f"{float(branches['start_mubar'].values[s]):.4g}")
+        elif status != "followed":
             reason = str(branches["start_reason"].values[s])
-            notes.append(f"cycle {cycle}: {status}: {reason}" if cycle >= 0 else status)
+            notes.append(f"{where}: {status}: {reason}" if cycle >= 0 else status)
+    if straight:
+        # one line for the family at every row, not one per row
+        family = ("the straight fixed point (a family over the orientation, where the "
+                  "arclength system is singular; not followed) at mubar ")  # fmt: skip
+        notes.insert(0, family + ", ".join(straight))
     for b in range(branches.sizes["branch"]):
-        notes.append(f"branch {b} (period {int(branches['branch_period'].values[b])}): "
+        notes.append(f"branch {b} (period {int(branches['branch_period'].values[b])}, "
+                     f"{branches['branch_origin'].values[b]}): "
                      f"{branches['branch_message'].values[b]}")  # fmt: skip
     if notes:
         import textwrap

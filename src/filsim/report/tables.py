@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -489,8 +490,8 @@ def write_work_precision_table(bench_path, csv_path, md_path, targets=(1e-6, 1e-
 
 
 BRANCH_SUMMARY_FIELDS = (
-    "sigma", "start", "status", "branch", "period", "origin", "points", "mubar_low",
-    "mubar_high", "rows_reached", "stable_points", "bifurcations", "end",
+    "sigma", "start_mubar", "start", "status", "branch", "period", "origin", "points",
+    "mubar_low", "mubar_high", "rows", "stable_points", "bifurcations", "end",
 )  # fmt: skip
 
 
@@ -498,12 +499,14 @@ def branch_summary_rows(branch_files) -> list[dict]:
     """One row per followed branch of each sigma column, and one per start not followed
     (``rule branches``, :func:`filsim.orbits.grid_branches.grid_branches_dataset`).
 
-    A branch row has its period and origin (the start, or the period doubling it was
-    switched from), its points, the mubar range it covered, the grid rows from the
-    first up to the largest mubar it reached (``rows_reached`` of the column's rows),
-    the fraction of its points that are stable, every bifurcation on it (kind, mubar,
-    critical multiplier) and why it ended. A start not followed (the straight fixed
-    point, a duplicate, no period-1 orbit at the first row) has its reason as ``end``.
+    A start is a grid row's period-1 orbit (``start_mubar``, and ``start``: its
+    index in the row's cycle file). A branch row has its period and origin (the
+    start's mubar and direction, or the period doubling it was switched from), its
+    points, the mubar range it covered, the grid rows within that range (``rows``
+    of the column's rows), the fraction of its points that are stable, every
+    bifurcation on it (kind, mubar, critical multiplier) and why it ended. A start
+    not followed (the straight fixed point, a duplicate, an orbit on an earlier
+    branch, no period-1 orbit in the column) has its reason as ``end``.
     """
     rows = []
     for path in branch_files:
@@ -515,11 +518,13 @@ def branch_summary_rows(branch_files) -> list[dict]:
         for s in range(ds.sizes.get("start", 0)):
             status = str(ds["start_status"].values[s])
             cycle = int(ds["start_cycle"].values[s])
+            start_mubar = float(ds["start_mubar"].values[s])
             mine = [b for b in range(ds.sizes.get("branch", 0)) if owner[b] == s]
             if not mine:
                 rows.append(
                     {
                         "sigma": sigma,
+                        "start_mubar": start_mubar,
                         "start": cycle,
                         "status": status,
                         "end": str(ds["start_reason"].values[s]) or status,
@@ -547,6 +552,7 @@ def branch_summary_rows(branch_files) -> list[dict]:
                 rows.append(
                     {
                         "sigma": sigma,
+                        "start_mubar": start_mubar,
                         "start": cycle,
                         "status": status,
                         "branch": b,
@@ -555,14 +561,19 @@ def branch_summary_rows(branch_files) -> list[dict]:
                         "points": int(at.sum()),
                         "mubar_low": float(mubar.min()) if mubar.size else "",
                         "mubar_high": float(mubar.max()) if mubar.size else "",
-                        "rows_reached": f"{int(ds['branch_rows_reached'].values[b])} of {n_rows}",
+                        "rows": f"{int(ds['branch_rows'].values[b])} of {n_rows}",
                         "stable_points": f"{stable.mean():.2f}" if stable.size else "",
                         "bifurcations": "; ".join(named),
                         "end": str(ds["branch_message"].values[b]),
                     }
                 )
-    rows.sort(key=lambda r: (r["sigma"], r["start"], r.get("branch", -1)))
+    rows.sort(key=lambda r: (r["sigma"], _nan_last(r["start_mubar"]), r["start"],
+                             r.get("branch", -1)))  # fmt: skip
     return rows
+
+
+def _nan_last(value: float) -> float:
+    return math.inf if math.isnan(value) else value
 
 
 def write_branch_summary(branch_files, csv_path) -> list[dict]:

@@ -19,6 +19,7 @@ from cf_checks import assert_cf_attributes
 from filsim.io import read_dataset, scene_attrs, write_dataset
 from filsim.orbits.grid_branches import (
     BRANCH_DEFAULTS,
+    CONTINUED,
     DUPLICATE,
     FOLLOWED,
     NO_START,
@@ -152,22 +153,26 @@ def drawing_follower(calls, fold=5.0e4):
 
 
 def test_the_column_plan_chains_branches_through_the_rows(tmp_path):
-    """Rows 3.35e4, 4.47e4, 6.67e4 and 9.57e4 of one family of orbits, a second orbit
-    at 4.47e4 and the straight filament at the top. The first row's orbit goes up
-    alone, to a fold at 5e4, passing the family's orbit at 4.47e4 (on it); the second
-    orbit is followed down and up, one row each way; the family's orbit at 6.67e4,
-    which no branch passes, down to 4.47e4 and up through the last row, passing the
-    orbit at 9.57e4 (on it). All branches are in ln(mubar / 3.35e4)."""
+    """Rows 3.35e4 to 1.67e5 of one family of orbits, a second orbit at 4.47e4 and the
+    straight filament at 9.57e4. The first row's orbit goes up alone, to a fold at 5e4,
+    passing the family's orbit at 4.47e4 (on it); the second orbit is followed down and
+    up, one row each way; the family's orbit at 6.67e4, which no branch passes, down to
+    4.47e4 and up to 9.57e4, its bound, where the family's orbit takes it on up through
+    the last row, passing the orbit there (on it). All in ln(mubar / 3.35e4)."""
     bent = 0.2 * np.sin(np.linspace(0.3, 2.8, N - 2))
     z0 = orbit(bent, 1.2).z_star
-    grid = [3.35e4, 4.47e4, 6.67e4, 9.57e4]
+    grid = [3.35e4, 4.47e4, 6.67e4, 9.57e4, 1.67e5]
+
+    def on_family(i):
+        return orbit(family(z0, grid[i] / grid[0])[: N - 2], 1.2)
+
     rows = [
         [orbit(bent, 1.2)],
-        [orbit(family(z0, grid[1] / grid[0])[: N - 2], 1.2), orbit(-0.5 * bent, 0.3)],
-        [orbit(family(z0, grid[2] / grid[0])[: N - 2], 1.2)],
-        [orbit(family(z0, grid[3] / grid[0])[: N - 2], 1.2),
-         orbit(np.zeros(N - 2), 0.5, floquet=(1.0,))],
-    ]  # fmt: skip
+        [on_family(1), orbit(-0.5 * bent, 0.3)],
+        [on_family(2)],
+        [on_family(3), orbit(np.zeros(N - 2), 0.5, floquet=(1.0,))],
+        [on_family(4)],
+    ]
     files = [
         cycle_file(tmp_path, f"r{i}", r, m) for i, (r, m) in enumerate(zip(rows, grid, strict=True))
     ]
@@ -175,36 +180,39 @@ def test_the_column_plan_chains_branches_through_the_rows(tmp_path):
     starts, branches, info = follow_column(files[::-1], {}, follow=drawing_follower(calls))
     assert [(s.row, s.cycle, s.status) for s in starts] == [
         (0, 0, FOLLOWED), (1, 0, REACHED), (1, 1, FOLLOWED), (2, 0, FOLLOWED),
-        (3, 0, REACHED), (3, 1, STRAIGHT),
+        (3, 0, CONTINUED), (3, 1, STRAIGHT), (4, 0, REACHED),
     ]  # fmt: skip
     low = grid[0] * (1 - BRANCH_DEFAULTS["below"])
     assert calls == [
-        (grid[0], 1.0, (low, grid[3])),
+        (grid[0], 1.0, (low, grid[4])),
         (grid[1], 1.0, (low, grid[2])), (grid[1], -1.0, (low, grid[2])),
         (grid[2], 1.0, (grid[1], grid[3])), (grid[2], -1.0, (grid[1], grid[3])),
+        (grid[3], 1.0, (grid[2], grid[4])),
     ]  # fmt: skip
-    assert [s.branches for s in starts if s.status == FOLLOWED] == [[0], [1, 2], [3, 4]]
+    assert [s.branches for s in starts if s.branches] == [[0], [1, 2], [3, 4], [5]]
     assert [b.origin for b in branches] == [
         "mubar 33500, up", "mubar 44700, up", "mubar 44700, down", "mubar 66700, up",
-        "mubar 66700, down",
+        "mubar 66700, down", "mubar 95700, up",
     ]  # fmt: skip
     # on a branch: the interpolated family is close; the nearest branch is named
     assert starts[1].nearest_branch == 0 and starts[1].branch_distance < 1e-3
-    assert starts[4].nearest_branch == 3 and "branch 3" in starts[4].reason
+    assert starts[4].nearest_branch == 3 and "followed on up" in starts[4].reason
+    assert starts[6].nearest_branch == 5 and "branch 5" in starts[6].reason
     # the second orbit is far from the first branch; nothing passes 6.67e4 before row 2
     assert starts[2].branch_distance > 0.1 and math.isinf(starts[3].branch_distance)
     assert branches[3].points[0].parameter == pytest.approx(math.log(grid[2] / grid[0]))
     ds = grid_branches_dataset_of(starts, branches, info)
-    assert list(ds["branch_rows"].values) == [2, 1, 2, 2, 2]  # 1: up from 4.47e4 to the fold
-    assert list(ds["start_row"].values) == [0, 1, 1, 2, 3, 3]
+    assert list(ds["branch_rows"].values) == [2, 1, 2, 2, 2, 2]  # 1: up from 4.47e4 to the fold
+    assert list(ds["start_row"].values) == [0, 1, 1, 2, 3, 3, 4]
     assert np.isnan(ds["start_branch_distance"].values[0])
     assert [str(v) for v in ds["start_status"].values].count(REACHED) == 2
     # the distance of a point from a branch that does not reach its parameter
     assert math.isinf(branch_distance(ShapeMap(Scene.from_dict(SCENE)), branches[0], 1.0, z0))
-    # with rows_around null every start may cover the whole column
+    # with rows_around null every start may cover the whole column: none is taken on
     calls.clear()
-    follow_column(files, {"rows_around": None}, follow=drawing_follower(calls))
-    assert {bounds for _, _, bounds in calls} == {(low, grid[3])}
+    starts, _, _ = follow_column(files, {"rows_around": None}, follow=drawing_follower(calls))
+    assert {bounds for _, _, bounds in calls} == {(low, grid[4])}
+    assert CONTINUED not in {s.status for s in starts}
 
 
 def grid_branches_dataset_of(starts, branches, info):

@@ -7,15 +7,19 @@ step is a fixed fraction of mubar on the log-spaced grid), and the
 bifurcations on the way are named. The backend of the workflow's ``branches``
 rule.
 
-The rows are taken from the smallest mubar up. The orbits of the first row are
-followed up through the column's rows, or to where they end (a fold where they
-turn back, a bifurcation off them, or their map failing). An orbit of a later
-row that no branch followed so far passes (:data:`REACHED`, within
-``reach_tol`` of a branch interpolated at the row's mubar) starts a branch of
-its own, followed down and up, each direction to ``rows_around`` rows from its
-start (or through the column, with ``rows_around`` null) or to where it ends.
-An orbit that such a branch passes at a later row is counted as reached, not
-started again, so that the branches chain up the column.
+The rows are taken from the smallest mubar up. The orbits of the lowest row
+with one to follow are followed up through the column's rows, or to where they
+end (a fold where they turn back, a bifurcation off them, or their map
+failing). An orbit of a later row that no branch followed so far passes
+(within ``reach_tol`` of a period-1 branch interpolated at the row's mubar)
+starts a branch of its own, followed down and up, each direction to
+``rows_around`` rows from its start (or through the column, with
+``rows_around`` null) or to where it ends. An orbit that an earlier branch
+passes is counted as on it (:data:`REACHED`), not started again; where that
+branch stopped at the orbit's row as its upper bound, the orbit takes it on up
+(:data:`CONTINUED`) to the next bound. So a branch goes up the column row by
+row while it lives, each stretch with its own ``max_time_s``, and every
+stretch between two rows that holds a followed orbit is covered once.
 
 Two kinds of start are not followed, each with its reason in the output:
 
@@ -85,6 +89,7 @@ FOLLOWED = "followed"
 STRAIGHT = "skipped: the straight fixed point"
 DUPLICATE = "skipped: duplicate"
 REACHED = "on an earlier branch"
+CONTINUED = "followed on from an earlier branch"
 NO_START = "no period-1 orbit converged in the column"
 
 
@@ -94,7 +99,8 @@ class Start:
 
     cycle: its index in the row's cycle file (-1: none). row: the grid row
     (0: the smallest mubar) and mubar: its mubar. status: :data:`FOLLOWED`,
-    :data:`STRAIGHT`, :data:`DUPLICATE`, :data:`REACHED` or :data:`NO_START`.
+    :data:`STRAIGHT`, :data:`DUPLICATE`, :data:`REACHED`, :data:`CONTINUED` or
+    :data:`NO_START`.
     reason: the status in words, with the numbers behind it. branches: indices
     of its branches in the output (up, then down, each followed by any doubled
     ones). nearest_branch, branch_distance: the branch followed before it that
@@ -257,6 +263,13 @@ def row_bounds(p, mubars, row: int, lead: bool = False) -> tuple[float, float]:
     )
 
 
+def _row_above(high: float, mubars) -> float | None:
+    """The grid row's mubar that an upper bound ``high`` is, unless it is the last row's
+    (or past it: the column's own bound, where no orbit takes a branch on)."""
+    inside = [m for m in mubars[:-1] if m == high]
+    return inside[0] if inside else None
+
+
 def _filament_follower(p, progress):
     """``follow(scene, z, mubar_from, mubar_first, direction, settings)`` by
     :func:`~filsim.orbits.arclength.filament_branches`, in ``ln(mubar / mubar_first)``."""
@@ -311,6 +324,8 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
     reach_tol = float(p["reach_tol"])
     starts: list[Start] = []
     branches: list[Branch] = []
+    # branch -> the row's mubar where it left its upper bound (a row bound, not the column's)
+    stopped_at: dict[int, float] = {}
     lead_row = None
     for i, ds in enumerate(rows):
         row, orbits = row_starts(ds, p, row=i)
@@ -323,19 +338,29 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
                 say(f"{tag}: {start.status} ({start.reason})")
                 continue
             z = next(todo)
-            near = [(j, branch_distance(fmap, b, parameter, z)) for j, b in enumerate(branches)]
+            near = [
+                (j, branch_distance(fmap, b, parameter, z))
+                for j, b in enumerate(branches)
+                if b.period == 1
+            ]
             j, d = min(near, key=lambda jd: jd[1], default=(-1, math.inf))
             start.nearest_branch, start.branch_distance = j, d
+            directions = (1.0,) if i == 0 else (1.0, -1.0)
             if d <= reach_tol:
-                start.status = REACHED
-                start.reason = (f"within {d:.2g} of branch {j} at this mubar (interpolated "
-                                f"between its points; reach_tol {reach_tol:g})")  # fmt: skip
-                say(f"{tag}: {start.reason}")
-                continue
+                reason = (f"within {d:.2g} of branch {j} at this mubar (interpolated between "
+                          f"its points; reach_tol {reach_tol:g})")  # fmt: skip
+                if stopped_at.get(j) != mubars[i]:
+                    start.status, start.reason = REACHED, reason
+                    say(f"{tag}: {start.reason}")
+                    continue
+                # the branch stopped at this row's bound: the orbit takes it on up
+                start.status = CONTINUED
+                start.reason = f"{reason}, which stopped at this row's bound: followed on up"
+                directions = (1.0,)
             lead_row = i if lead_row is None else lead_row
             low, high = row_bounds(p, mubars, i, lead=i == lead_row)
             scene = scene_from_dataset(ds)
-            for direction in (1.0,) if i == 0 else (1.0, -1.0):
+            for direction in directions:
                 way = "up" if direction > 0 else "down"
                 say(f"{tag}: following {way} within mubar {low:.6g}-{high:.6g} "
                     f"(multipliers {start.multipliers})")  # fmt: skip
@@ -345,6 +370,18 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
                         b.origin = f"mubar {mubars[i]:.6g}, {way}"
                     say(f"  branch of period {b.period} ({b.origin}): {len(b.points)} points, "
                         f"{len(b.bifurcations)} bifurcations; {b.message}")  # fmt: skip
+                top = _row_above(high, mubars)
+                main = got[0] if got else None
+                if (
+                    top is not None
+                    and main is not None
+                    and main.points
+                    and (
+                        main.message.startswith("left the bounds")
+                        and main.points[-1].parameter > math.log(high / mubars[0])
+                    )
+                ):
+                    stopped_at[len(branches)] = top
                 start.branches.extend(range(len(branches), len(branches) + len(got)))
                 branches.extend(got)
     if not starts:

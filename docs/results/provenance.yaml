@@ -1,11 +1,11 @@
 filsim_version: 0.1.0
-git_revision: db2f9058bc675ffe2114c87a8778b01d834158d2
+git_revision: b9b605020b7e92ceddd3c88281111956291597b8
 python_version: 3.11.7
 numpy_version: 2.4.6
 numba_version: 0.68.1
 scipy_version: 1.17.1
 xarray_version: 2026.9.0
-created_utc: '2026-12-18T17:14:20+00:00'
+created_utc: '2026-12-18T19:37:13+00:00'
 host: vm
 configfiles:
 - config/config.yaml
@@ -72,10 +72,9 @@ tables:
     sha256: a9be957b2ebca6761caed744d0c06231586b513a131220f336741c5f563c4e6b
     rows: 10
   branch_summary:
-    title: 'Branches: every period-1 orbit of a column''s first row followed up the
-      column'
+    title: 'Branches: the period-1 orbits of each column followed along it'
     source: results/tables/branch_summary.csv
-    sha256: afd3192090a209dc98ad5a451d49ac4987f69c3985d93ee9c353e4162be22b29
+    sha256: 0bfe59b46e8d7fe18e8f13b11eddbabfaa353644d4c1e4b3d0ad665c0964e480
     rows: 1
   claims:
     title: The paper's claims, one by one
@@ -350,9 +349,12 @@ config:
       max_iter: 20
       min_step: 0.0001
       max_turn: 0.3
+      max_time_s: null
       below: 0.5
       above: 0.0
       duplicate_tol: 1.0e-06
+      rows_around: 1
+      reach_tol: 0.02
     straight:
       orientations: 8
       rtol: 1.0e-12

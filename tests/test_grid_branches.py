@@ -374,6 +374,9 @@ def test_dataset_and_figure_of_branches_in_log_parameter(tmp_path):
     assert drawn == back.sizes["point"] + 6 + back.sizes["bifurcation"]
     labels = ax.get_legend_handles_labels()[1]
     assert "stable" in labels and "1 unstable multiplier" in labels
+    # one start marker: the doubled branch leaves the first, it starts at no grid orbit
+    (marks,) = [line for line in ax.lines if line.get_marker() == "s"]
+    assert list(marks.get_xdata()) == [pytest.approx(2.8)]
     notes = " ".join(t.get_text() for t in fig.texts)
     assert "straight fixed point" in notes and "at mubar 2.8" in notes
     assert "mubar 3, cycle 0: on an earlier branch: on branch 0" in notes

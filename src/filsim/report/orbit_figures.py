@@ -444,6 +444,13 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
         for k in range(min(3, mult.shape[1])):
             ax_m.plot(mubar[on], mult[on, k], ".-", ms=3, lw=0.6, color=f"C{k}",
                       label=f"|multiplier {k + 1}|" if b == 0 else None)  # fmt: skip
+    origins = [str(o) for o in branches["branch_origin"].values]
+    firsts = [int(np.flatnonzero(owner == b)[0]) for b in range(branches.sizes["branch"])
+              if (owner == b).any() and not origins[b].startswith("period doubling")]  # fmt: skip
+    if firsts:
+        # where each followed orbit of the grid starts: a column holds several branches
+        ax.plot(mubar[firsts], measure[firsts], "s", ms=7, mfc="none", mec="k", mew=1.0,
+                zorder=4, label="start (an orbit of the grid)")  # fmt: skip
     for n_out in np.unique(unstable):
         colour, text = styles.get(int(n_out), ("tab:red", ">= 2 unstable multipliers"))
         sel = unstable >= 2 if n_out >= 2 else unstable == n_out

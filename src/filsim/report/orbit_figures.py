@@ -473,13 +473,16 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
         for a in (ax, ax_m):
             a.text(0.5, 0.5, "no branch followed", transform=a.transAxes, ha="center",
                    va="center", fontsize=11, color="0.3")  # fmt: skip
-    notes, straight = [], []
+    notes, straight, duplicates = [], [], {}
     for s in range(branches.sizes.get("start", 0)):
         status = str(branches["start_status"].values[s])
         cycle = int(branches["start_cycle"].values[s])
-        where = f"mubar {float(branches['start_mubar'].values[s]):.4g}, cycle {cycle}"
+        row_mubar = f"{float(branches['start_mubar'].values[s]):.4g}"
+        where = f"mubar {row_mubar}, cycle {cycle}"
         if status.startswith("skipped: the straight"):
-            straight.append(f"{float(branches['start_mubar'].values[s]):.4g}")
+            straight.append(row_mubar)
+        elif status == "skipped: duplicate":
+            duplicates.setdefault(row_mubar, []).append(str(cycle))
         elif status != "followed":
             reason = str(branches["start_reason"].values[s])
             notes.append(f"{where}: {status}: {reason}" if cycle >= 0 else status)
@@ -488,6 +491,10 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
         family = ("the straight fixed point (a family over the orientation, where the "
                   "arclength system is singular; not followed) at mubar ")  # fmt: skip
         notes.insert(0, family + ", ".join(straight))
+    for row_mubar, cycles in duplicates.items():
+        # seeds that converged to an orbit already taken at the row
+        notes.insert(0, f"mubar {row_mubar}: cycles {', '.join(cycles)} skipped as duplicates "
+                     "of a followed orbit (rotation by pi identified)")  # fmt: skip
     for b in range(branches.sizes["branch"]):
         notes.append(f"branch {b} (period {int(branches['branch_period'].values[b])}, "
                      f"{branches['branch_origin'].values[b]}): "
@@ -500,7 +507,7 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
     ax.set_xscale("log")
     ax.set_xlabel(r"$\bar\mu$")
     ax.set_ylabel(r"$\Theta$ [rad]")
-    ax.set_title(rf"period-1 orbits followed up the $\sigma$ = {sigma:g} column", fontsize=10)
+    ax.set_title(rf"period-1 orbits followed along the $\sigma$ = {sigma:g} column", fontsize=10)
     handles, labels = ax.get_legend_handles_labels()
     if handles:
         ax.legend(fontsize=7, loc="best")

@@ -201,7 +201,12 @@ def test_the_column_plan_chains_branches_through_the_rows(tmp_path):
     # the second orbit is far from the first branch; nothing passes 6.67e4 before row 2
     assert starts[2].branch_distance > 0.1 and math.isinf(starts[3].branch_distance)
     assert branches[3].points[0].parameter == pytest.approx(math.log(grid[2] / grid[0]))
+    # which grid orbits each branch passes, found afterwards: the branch down from 6.67e4
+    # passes the family's orbit at 4.47e4, which the first branch took
+    passed = [[k for k, _ in on] for on in info["grid_orbits"]]
+    assert passed == [[0, 1], [2], [2], [3, 4], [1, 3], [4, 6]]
     ds = grid_branches_dataset_of(starts, branches, info)
+    assert str(ds["branch_grid_orbits"].values[4]).startswith("4.47e+04/0 (")
     assert list(ds["branch_rows"].values) == [2, 1, 2, 2, 2, 2]  # 1: up from 4.47e4 to the fold
     assert list(ds["start_row"].values) == [0, 1, 1, 2, 3, 3, 4]
     assert np.isnan(ds["start_branch_distance"].values[0])
@@ -218,7 +223,9 @@ def test_the_column_plan_chains_branches_through_the_rows(tmp_path):
 def grid_branches_dataset_of(starts, branches, info):
     from filsim.orbits.grid_branches import grid_branches_dataset
 
-    return grid_branches_dataset(starts, branches, info["mubars"], info["sigma"])
+    return grid_branches_dataset(
+        starts, branches, info["mubars"], info["sigma"], grid_orbits=info["grid_orbits"]
+    )
 
 
 def test_row_bounds():

@@ -326,6 +326,7 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
     branches: list[Branch] = []
     # branch -> the row's mubar where it left its upper bound (a row bound, not the column's)
     stopped_at: dict[int, float] = {}
+    taken: list[tuple[int, float, np.ndarray]] = []  # (start, parameter, orbit point)
     lead_row = None
     for i, ds in enumerate(rows):
         row, orbits = row_starts(ds, p, row=i)
@@ -338,6 +339,7 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
                 say(f"{tag}: {start.status} ({start.reason})")
                 continue
             z = next(todo)
+            taken.append((len(starts) - 1, parameter, z))
             near = [
                 (j, branch_distance(fmap, b, parameter, z))
                 for j, b in enumerate(branches)
@@ -386,11 +388,22 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
                 branches.extend(got)
     if not starts:
         starts.append(Start(cycle=-1, status=NO_START, reason=NO_START, row=-1))
+    # afterwards, against every branch: which of the grid's orbits each one passes
+    # (a branch followed later can pass an orbit that an earlier one took)
+    grid_orbits = [
+        [
+            (k, d)
+            for k, at, z in taken
+            if b.period == 1 and (d := branch_distance(fmap, b, at, z)) <= reach_tol
+        ]
+        for b in branches
+    ]
     info = {
         "mubars": mubars,
         "sigma": sigmas.pop(),
         "scene": first_scene,
         "settings": _settings(p, *row_bounds(p, mubars, 0, lead=True)),
+        "grid_orbits": grid_orbits,
     }
     return starts, branches, info
 
@@ -414,20 +427,27 @@ def branches_to_file(cycle_files, params: dict[str, Any], output: str | Path, pr
     attrs.update({f"branches.param.{k}": attr_value(v) for k, v in p.items()})
     attrs["cycle_files"] = ",".join(str(f) for f in cycle_files)
     attrs["branches.wall_time_s"] = time.perf_counter() - wall
-    ds = grid_branches_dataset(starts, branches, info["mubars"], info["sigma"], attrs,
-                               settings=info["settings"])  # fmt: skip
+    ds = grid_branches_dataset(
+        starts, branches, info["mubars"], info["sigma"], attrs,
+        settings=info["settings"], grid_orbits=info["grid_orbits"],
+    )  # fmt: skip
     write_dataset(ds, output)
     return ds
 
 
-def grid_branches_dataset(starts, branches, mubars, sigma, attrs=None, settings=None):
+def grid_branches_dataset(
+    starts, branches, mubars, sigma, attrs=None, settings=None, grid_orbits=None
+):
     """The branches of a column as a dataset.
 
     :func:`~filsim.orbits.branch_data.branches_dataset` in ``log_mubar_ratio =
     ln(mubar / mubars[0])``, with ``mubar`` per point and the bifurcations'
     ``bifurcation_mubar``/``_mubar_low``/``_mubar_high``, ``branch_start`` (the
-    start of each branch), ``branch_rows`` (grid rows within its mubar range)
-    and, per start (dimension ``start``: a grid row's period-1 orbit),
+    start of each branch), ``branch_rows`` (grid rows within its mubar range),
+    ``branch_grid_orbits`` (the followed grid orbits it passes, from
+    ``grid_orbits``: per branch ``(start, distance)`` pairs, as
+    ``"mubar/cycle (distance)"`` text) and, per start (dimension ``start``: a grid
+    row's period-1 orbit),
     ``start_cycle``, ``start_row``, ``start_mubar``, ``start_nearest_branch``,
     ``start_branch_distance`` (NaN: no branch before it), ``start_status``,
     ``start_reason``, ``start_residual``, ``start_max_turning_angle``,
@@ -463,6 +483,18 @@ def grid_branches_dataset(starts, branches, mubars, sigma, attrs=None, settings=
         np.array([_rows_spanned(b, mubars, first) for b in branches], dtype=np.int32),
     )
     ds["branch_rows"].attrs["long_name"] = "grid rows within the mubar range of the branch"
+    passed = grid_orbits or [[] for _ in branches]
+    ds["branch_grid_orbits"] = (
+        "branch",
+        np.array(
+            ["; ".join(f"{starts[k].mubar:.4g}/{starts[k].cycle} ({d:.2g})" for k, d in on)
+             for on in passed],
+            dtype=str,
+        ),
+    )  # fmt: skip
+    ds["branch_grid_orbits"].attrs["long_name"] = (
+        "grid orbits within reach_tol of the branch: mubar/cycle (relative distance)"
+    )
     columns = {
         "start_cycle": (np.int32, "cycle index in its row's cycle file (-1: none)"),
         "start_row": (np.int32, "grid row of the orbit (0: the smallest mubar; -1: none)"),

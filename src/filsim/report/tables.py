@@ -491,7 +491,7 @@ def write_work_precision_table(bench_path, csv_path, md_path, targets=(1e-6, 1e-
 
 BRANCH_SUMMARY_FIELDS = (
     "sigma", "start_mubar", "start", "status", "branch", "period", "origin", "points",
-    "mubar_low", "mubar_high", "rows", "stable_points", "bifurcations", "end",
+    "mubar_low", "mubar_high", "rows", "grid_orbits", "stable_points", "bifurcations", "end",
 )  # fmt: skip
 
 
@@ -503,7 +503,8 @@ def branch_summary_rows(branch_files) -> list[dict]:
     index in the row's cycle file). A branch row has its period and origin (the
     start's mubar and direction, or the period doubling it was switched from), its
     points, the mubar range it covered, the grid rows within that range (``rows``
-    of the column's rows), the fraction of its points that are stable, every
+    of the column's rows), the grid's followed orbits it passes (``grid_orbits``,
+    mubar/cycle with the relative distance), the fraction of its points that are stable, every
     bifurcation on it (kind, mubar, critical multiplier) and why it ended. A start
     not followed (the straight fixed point, a duplicate, an orbit on an earlier
     branch, no period-1 orbit in the column) has its reason as ``end``.
@@ -562,6 +563,11 @@ def branch_summary_rows(branch_files) -> list[dict]:
                         "mubar_low": float(mubar.min()) if mubar.size else "",
                         "mubar_high": float(mubar.max()) if mubar.size else "",
                         "rows": f"{int(ds['branch_rows'].values[b])} of {n_rows}",
+                        "grid_orbits": (
+                            str(ds["branch_grid_orbits"].values[b])
+                            if "branch_grid_orbits" in ds
+                            else ""
+                        ),
                         "stable_points": f"{stable.mean():.2f}" if stable.size else "",
                         "bifurcations": "; ".join(named),
                         "end": str(ds["branch_message"].values[b]),

@@ -278,6 +278,30 @@ def test_rms_state_makes_the_steps_independent_of_the_number_of_unknowns():
     assert len(plain.points) > 2 * len(one.points)
 
 
+def test_rms_state_corrector_stops_at_tol_relative_to_the_unweighted_unknowns(monkeypatch):
+    """With weights 1/sqrt(n) the corrector's Newton, which stops at |F| <= tol' |Y| in
+    the weighted Y, is given tol' = tol |(X, p)| / |Y|: |F| <= tol |(X, p)|, the
+    tolerance of the unweighted problem (the inverse ratio asked for a residual
+    (|Y| / |(X, p)|)^2 = 1/n times smaller, below the noise of a filament's map)."""
+    from filsim.orbits import arclength
+
+    calls = []
+    real = arclength.newton_krylov_hookstep
+
+    def recording(residual, x0, **kw):
+        calls.append((kw["tol"], np.array(x0)))
+        return real(residual, x0, **kw)
+
+    monkeypatch.setattr(arclength, "newton_krylov_hookstep", recording)
+    x0, n = -0.3, 64
+    settings = ArclengthSettings(bounds=(-0.5, 0.5), rms_state=True, max_points=6)
+    follow_branches(copies_of_cubic(n), np.full(n, x0), 1, x0**3 - x0**2, settings=settings)
+    assert len(calls) >= 5
+    for tol, y in calls:
+        plain = math.hypot(float(np.linalg.norm(y[:-1])) * math.sqrt(n), float(y[-1]))
+        assert tol * float(np.linalg.norm(y)) == pytest.approx(settings.tol * plain, rel=1e-12)
+
+
 def test_rms_state_bounds_the_turn_of_the_unweighted_tangent():
     """Fixed points x = g(r) of x -> x + (g(r) - x) / 2 in 400 unknowns, two of them on a
     small circle g = 0.1 (cos 40 r, sin 40 r): weighted by 1/20, the tangent is mostly

@@ -300,12 +300,13 @@ class _Follower:
         def jvp(y, v):
             return np.concatenate([eq.jvp(y, v), [normal @ v]])
 
-        # the tolerance is relative to |(X, p)|, not to the weighted |Y|
+        # the tolerance is relative to |(X, p)|, not to the weighted |Y|: Newton stops at
+        # |F| <= tol' |Y|, so tol' = tol |(X, p)| / |Y|
         res = newton_krylov_hookstep(
             residual,
             y_pred,
             jvp=jvp,
-            tol=self.settings.tol * float(np.linalg.norm(y_pred)) / eq.plain_norm(y_pred),
+            tol=self.settings.tol * eq.plain_norm(y_pred) / float(np.linalg.norm(y_pred)),
             max_iter=self.settings.max_iter,
             fd_noise=eq.noise,
         )

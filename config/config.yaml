@@ -292,6 +292,9 @@ cycles:
     max_step: 0.1
     locate_tol: 1.0e-3    # bisection of a bifurcation (arclength)
     switch_doublings: 1   # follow the doubled branch of a period doubling
+    max_time_s: 600       # per branch: from a later row a branch mostly ends at its bounds within
+                          # this; above mubar 6e5 the corrector stalls at rodas4's noise (1-4
+                          # points in 600 s), so a bound keeps the column at 7-25 branches x 10 min
     rms_state: true       # the orbit's part of a step by its RMS over the 4 x 510 unknowns: in
                           # the Euclidean norm steps of 0.03 moved mubar by 0.1 % each at sigma
                           # 0.75, mubar 9.57e4 (|dz / d ln mubar| about 30); max_turn bounds the

@@ -277,7 +277,7 @@ cycles:
   branches:               # results/branches/sigma{sigma}.nc: the period-1 orbits converged in a
                           # column followed along it by pseudo-arclength in ln mubar: those of
                           # its lowest row with one up through it, those of later rows that no
-                          # branch passes one row down and up (rows_around 1; reach_tol 2e-2),
+                          # branch passes one row down and up (rows_around 1; reach_tol 5e-3),
                           # the straight fixed point skipped (a family over the orientation,
                           # where the arclength system is singular). Each point
                           # takes the dense Jacobian of its segments (2N - 2 = 510 tangent

@@ -484,9 +484,10 @@ properties:
             description: >
               relative distance from an earlier branch (interpolated at its mubar) within
               which a row's orbit counts as on it and starts no branch of its own
+              (distinct period-1 orbits of one cell were found 1.7 % apart)
             type: number
             exclusiveMinimum: 0
-            default: 2.0e-2
+            default: 5.0e-3
   drag_comparison:
     description: local vs Rotne-Prager drag at a few points (filsim.studies.drag.drag_comparison_to_file)
     type: object

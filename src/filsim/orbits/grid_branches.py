@@ -82,7 +82,7 @@ BRANCH_DEFAULTS: dict[str, Any] = {
     "jvp_integrator": None,
     "rms_state": False,
     "rows_around": 1,
-    "reach_tol": 2.0e-2,
+    "reach_tol": 5.0e-3,
 }
 
 FOLLOWED = "followed"

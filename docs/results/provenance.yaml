@@ -1,11 +1,11 @@
 filsim_version: 0.1.0
-git_revision: b9b605020b7e92ceddd3c88281111956291597b8
+git_revision: 15f457d90c750ec60a641dfdade99e9fff3ea0fc
 python_version: 3.11.7
 numpy_version: 2.4.6
 numba_version: 0.68.1
 scipy_version: 1.17.1
 xarray_version: 2026.9.0
-created_utc: '2026-12-18T19:37:13+00:00'
+created_utc: '2026-12-18T21:01:39+00:00'
 host: vm
 configfiles:
 - config/config.yaml
@@ -74,7 +74,7 @@ tables:
   branch_summary:
     title: 'Branches: the period-1 orbits of each column followed along it'
     source: results/tables/branch_summary.csv
-    sha256: 0bfe59b46e8d7fe18e8f13b11eddbabfaa353644d4c1e4b3d0ad665c0964e480
+    sha256: c2204889f55c9a6703c89bdfb73a6b7a4cd76d17b43674f8b25d9d832ced5d14
     rows: 1
   claims:
     title: The paper's claims, one by one
@@ -343,18 +343,18 @@ config:
       max_step: 0.1
       locate_tol: 0.001
       switch_doublings: 1
+      max_time_s: 600
       rms_state: true
       rtol: 1.0e-10
       tol: 1.0e-09
       max_iter: 20
       min_step: 0.0001
       max_turn: 0.3
-      max_time_s: null
       below: 0.5
       above: 0.0
       duplicate_tol: 1.0e-06
       rows_around: 1
-      reach_tol: 0.02
+      reach_tol: 0.005
     straight:
       orientations: 8
       rtol: 1.0e-12

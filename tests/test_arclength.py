@@ -153,6 +153,24 @@ def test_period_doubling_of_the_logistic_fixed_point_is_switched_onto_the_2_cycl
     assert all(p.stable for p in four.points)  # the period-8 doubling is at 3.544
 
 
+def test_the_switch_onto_a_doubled_branch_keeps_the_time_budget():
+    """The switch's Newton solves on the doubled system count against max_time_s: with
+    the budget spent, the doubled branch ends before its first try, and says so."""
+    from filsim.orbits.arclength import _switch
+
+    settings = ArclengthSettings(bounds=(2.5, 3.2), locate_tol=LOCATE)
+    (fixed,) = follow_branches(logistic, np.array([0.6]), 1, 2.8, settings=settings)
+    (flip,) = fixed.bifurcations
+    spent = dataclasses.replace(settings, max_time_s=0.0)
+    doubled = _switch(logistic, fixed, flip, 0, 1.0, spent, lambda o: float(o[0, 0]),
+                      lambda line: None, settings.step)  # fmt: skip
+    assert doubled.period == 2 and not doubled.points and not doubled.failures
+    assert doubled.message.startswith("time budget of 0 s spent switching")
+    ok = _switch(logistic, fixed, flip, 0, 1.0, settings, lambda o: float(o[0, 0]),
+                 lambda line: None, settings.step)  # fmt: skip
+    assert ok.points and ok.points[0].minimal_period == 2
+
+
 def test_torus_bifurcation_of_the_delayed_logistic_map():
     """A complex pair of modulus sqrt(a - 1) leaves the unit circle at a = 2, at
     angle pi / 3; the fixed point is stable before and has 2 unstable multipliers

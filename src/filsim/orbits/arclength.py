@@ -577,7 +577,15 @@ def _switch(map_at, branch, bif, index, scale, settings, measure, say, amplitude
     follower = _Follower(eq, doubled.period, settings, measure, say)
     base = eq.y_from(np.concatenate([point.shooting_points] * 2), point.parameter / scale)
     say(f"period {doubled.period} from the {origin}")
+    started = time.perf_counter()
     for _ in range(8):
+        # each try is a Newton solve of the doubled system: the branch's budget holds here too
+        if time.perf_counter() - started > settings.max_time_s:
+            doubled.message = (
+                f"time budget of {settings.max_time_s:g} s spent switching onto the doubled "
+                f"branch ({len(doubled.failures)} tries)"
+            )
+            return doubled
         # `amplitude` displaces X (unweighted), as without rms_state
         y_pred = base + amplitude * eq.weight * direction
         res = follower.correct(y_pred, direction)

@@ -263,13 +263,6 @@ def row_bounds(p, mubars, row: int, lead: bool = False) -> tuple[float, float]:
     )
 
 
-def _row_above(high: float, mubars) -> float | None:
-    """The grid row's mubar that an upper bound ``high`` is, unless it is the last row's
-    (or past it: the column's own bound, where no orbit takes a branch on)."""
-    inside = [m for m in mubars[:-1] if m == high]
-    return inside[0] if inside else None
-
-
 def _filament_follower(p, progress):
     """``follow(scene, z, mubar_from, mubar_first, direction, settings)`` by
     :func:`~filsim.orbits.arclength.filament_branches`, in ``ln(mubar / mubar_first)``."""
@@ -372,7 +365,8 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
                         b.origin = f"mubar {mubars[i]:.6g}, {way}"
                     say(f"  branch of period {b.period} ({b.origin}): {len(b.points)} points, "
                         f"{len(b.bifurcations)} bifurcations; {b.message}")  # fmt: skip
-                top = _row_above(high, mubars)
+                # a row's own bound (not the column's top): the orbit there may take it on
+                top = high if high in mubars[:-1] else None
                 main = got[0] if got else None
                 if (
                     top is not None

@@ -369,3 +369,77 @@ def test_time_budget_ends_a_branch_with_its_reason():
     unbounded = dataclasses.replace(settings, max_time_s=math.inf)
     (free,) = follow_branches(cubic, np.array([x0]), 1, x0**3 - x0**2, settings=unbounded)
     assert free.message.startswith("left the bounds")
+
+
+class _Book:
+    """The anchor of :class:`_AnchoredLogistic`, shared by its maps at every r."""
+
+    def __init__(self):
+        self.anchor = None
+        self.n_cleared = 0
+
+    def clear(self):
+        self.anchor, self.n_cleared = None, self.n_cleared + 1
+
+
+class _AnchoredLogistic:
+    """The logistic map plus ``k (x - a)``, ``a`` the first state evaluated since the
+    book was cleared: a map whose value depends on its anchor, as the frozen-step NDF's
+    does (by its integration error, which grows with the distance from the anchor). At
+    its own anchor it is the logistic map, so a self-consistent fixed point is
+    ``1 - 1 / r``; anchored at a predictor ``a``, the fixed point is off by about
+    ``k (x - a) / (1 - f'(x))``."""
+
+    anchored = True
+    has_jvp = True
+    fd_noise = 2.2e-16
+    steps_per_period = 1
+    symmetry_shifts = ()
+
+    def __init__(self, r, book, k):
+        self.r, self.book, self.k = r, book, k
+
+    def step(self, x, n=1, start=0):
+        x = np.array(x, dtype=np.float64).ravel()
+        for _ in range(int(n)):
+            if self.book.anchor is None:
+                self.book.anchor = x.copy()
+            x = self.r * x * (1.0 - x) + self.k * (x - self.book.anchor)
+        return x
+
+    def jvp(self, x, v, n=1, start=0):
+        x, v = np.array(x, dtype=np.float64).ravel(), np.asarray(v, dtype=np.float64)
+        for _ in range(int(n)):
+            v = (self.r * (1.0 - 2.0 * x) + self.k) * v
+            x = self.step(x)
+        return v
+
+    def difference(self, a, b):
+        return np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+
+    def normalize(self, x):
+        return np.asarray(x, dtype=np.float64)
+
+
+@pytest.mark.parametrize("rounds", [0, 3])
+def test_points_on_an_anchored_map_count_once_its_own_anchor_holds_them(rounds):
+    """Each corrector solve forgets the anchors and replays those of its predictor; with
+    re-anchoring rounds a point is accepted only once the map anchored at the point
+    itself holds it, so every point is the true fixed point 1 - 1/r to the tolerance.
+    Without them the points are off by k (x - a) / (1 - f'), about 1e-7 here."""
+    book = _Book()
+    settings = ArclengthSettings(
+        bounds=(2.2, 2.8), tol=1e-12, step=0.05, max_step=0.05, reanchor_rounds=rounds
+    )
+    (branch,) = follow_branches(
+        lambda r: _AnchoredLogistic(r, book, 1e-4), np.array([1.0 - 1.0 / 2.3]), 1, 2.3,
+        settings=settings,
+    )  # fmt: skip
+    assert (
+        len(branch.points) >= 8 and book.n_cleared >= len(branch.points) - 1
+    )  # the start: a search
+    off = max(abs(p.orbit[0, 0] - (1.0 - 1.0 / p.parameter)) for p in branch.points)
+    if rounds:
+        assert off <= 1e-11
+    else:
+        assert off > 1e-9

@@ -244,12 +244,14 @@ def test_row_bounds():
 
 
 @pytest.mark.parametrize(
-    "jvp_integrator", [pytest.param(None, marks=pytest.mark.slow), "ndf"]
-)  # rodas4's dense Jacobians: 26 s; the NDF's: 7 s
-def test_a_buckled_orbit_followed_up_the_column(tmp_path, jvp_integrator):
+    ("jvp_integrator", "map_integrator"),
+    [pytest.param(None, None, marks=pytest.mark.slow), ("ndf", None), (None, "ndf")],
+)  # rodas4's dense Jacobians: 26 s; the NDF's: 7 s; the frozen NDF's map: 6 s
+def test_a_buckled_orbit_followed_up_the_column(tmp_path, jvp_integrator, map_integrator):
     """32 beads at mubar 3.35e4 buckle into a stable period-1 orbit; it is followed up
     towards the next row, 4.47e4, in ln(mubar / 3.35e4), a few points: with rodas4's
-    tangent, and with the NDF's products and dense Jacobians (rodas4's residuals)."""
+    tangent, with the NDF's products and dense Jacobians (rodas4's residuals), and on
+    the NDF's frozen-step map alone."""
     from filsim.io import run_to_dataset
     from filsim.simulate import simulate
 
@@ -268,7 +270,7 @@ def test_a_buckled_orbit_followed_up_the_column(tmp_path, jvp_integrator):
     top = scene_attrs(fmap.scene.at_point(4.47e4, 1.0, 1))
     second = write_dataset(cycles_dataset([], top, rest_length=rest), tmp_path / "b.nc")
     params = {"max_points": 4, "step": 0.02, "max_step": 0.05, "locate_tol": 1e-2,
-              "jvp_integrator": jvp_integrator}  # fmt: skip
+              "jvp_integrator": jvp_integrator, "map_integrator": map_integrator}  # fmt: skip
     ds = branches_to_file([first, second], params, tmp_path / "br.nc")
     assert ds.sizes["branch"] == 1 and str(ds["start_status"].values[0]) == FOLLOWED
     assert ds.sizes["point"] == 4 and str(ds["branch_message"].values[0]) == "4 points"
@@ -280,13 +282,19 @@ def test_a_buckled_orbit_followed_up_the_column(tmp_path, jvp_integrator):
     # the start's multipliers are those of the search's orbit
     lead = abs(complex(ds["floquet_real"].values[0, 0], ds["floquet_imag"].values[0, 0]))
     assert lead == pytest.approx(abs(found.floquet[0]), rel=1e-4)
+    if map_integrator:
+        # at the start, rodas4's orbit and the NDF's differ by the integration error
+        # (rtol 1e-10 over a period, times 1 / (1 - 0.989) near the multiplier 1: 9e-7)
+        assert ds.attrs["branches.param.map_integrator"] == "ndf"
+        start = ds["state"].values[0]
+        assert np.linalg.norm(start - found.z_star) <= 1e-5 * np.linalg.norm(found.z_star)
     # rows spanned: the first, and the second only if the branch got above 4.47e4
     assert int(ds["branch_rows"].values[0]) == 1 + int(mubar.max() >= 4.47e4)
     assert str(ds["branch_origin"].values[0]) == "mubar 33500, up"
     if jvp_integrator == "ndf":
         # the same branch in ln(mubar / 3.0e4): the start at ln(3.35e4 / 3.0e4), every point
         # the same orbit at the same mubar (the parameter's difference step is that of p = 0)
-        from filsim.orbits.arclength import filament_branches
+        from filsim.orbits.filament_branches import filament_branches
 
         again = filament_branches(
             fmap.scene, z, 1, 3.35e4, settings=info_settings(ds, 3), log_mubar=True,

@@ -466,6 +466,14 @@ properties:
             type: [string, "null"]
             enum: [ndf, null]
             default: null
+          map_integrator:
+            description: >
+              method of residuals, products and multipliers alike (ndf: the NDF with its
+              steps frozen, one book of anchors over mubar, re-anchored at every point;
+              takes no jvp_integrator); null - rodas4's residuals
+            type: [string, "null"]
+            enum: [ndf, null]
+            default: null
           rms_state:
             description: >
               the orbit's part of the arclength by its root mean square over the shooting

@@ -132,6 +132,18 @@ class _OrbitEquations:
             self._maps[key] = self.map_at(key * self.scale)
         return self._maps[key]
 
+    def reanchor(self, y) -> bool:
+        """Forget the anchors of the map at ``y``'s parameter (frozen steps), so that the
+        next evaluations replay the steps recorded at the next state evaluated; returns
+        whether the map is anchored (False: nothing to forget). The maps of one follower
+        share one book over the parameter (``filament_branches``)."""
+        f = self.fmap(float(y[-1]))
+        if not getattr(f, "anchored", False):
+            return False
+        f.book.clear()
+        self._fp_key = None
+        return True
+
     def split(self, y):
         """``(X, p)`` of ``Y``."""
         return y[:-1].reshape(self.m, self.size) / self.weight, float(y[-1])
@@ -259,6 +271,9 @@ class ArclengthSettings:
     in the parameter does not shrink as ``sqrt(m n)`` where the orbit changes with it;
     ``max_turn`` then bounds the turn of the unweighted tangent too, since the
     weighted one, dominated by the parameter, hardly turns where the orbit jumps.
+    reanchor_rounds: on an anchored map (frozen steps), the solves from a converged point
+    with the steps recorded at it, at most, before the point is rejected (0: a point
+    solved with its predictor's steps is accepted as it is).
     """
 
     step: float = 0.02
@@ -274,6 +289,7 @@ class ArclengthSettings:
     max_time_s: float = math.inf
     bounds: tuple[float, float] = (-math.inf, math.inf)
     rms_state: bool = False
+    reanchor_rounds: int = 3
 
     def weight(self, n_unknowns: int) -> float:
         """The weight of the orbit's unknowns in the arclength."""
@@ -300,18 +316,39 @@ class _Follower:
         def jvp(y, v):
             return np.concatenate([eq.jvp(y, v), [normal @ v]])
 
-        # the tolerance is relative to |(X, p)|, not to the weighted |Y|: Newton stops at
-        # |F| <= tol' |Y|, so tol' = tol |(X, p)| / |Y|
-        res = newton_krylov_hookstep(
-            residual,
-            y_pred,
-            jvp=jvp,
-            tol=self.settings.tol * eq.plain_norm(y_pred) / float(np.linalg.norm(y_pred)),
-            max_iter=self.settings.max_iter,
-            fd_noise=eq.noise,
-        )
+        def solve(y_start, iterations):
+            # the tolerance is relative to |(X, p)|, not to the weighted |Y|: Newton stops
+            # at |F| <= tol' |Y|, so tol' = tol |(X, p)| / |Y|
+            return newton_krylov_hookstep(
+                residual,
+                y_start,
+                jvp=jvp,
+                tol=self.settings.tol * eq.plain_norm(y_start) / float(np.linalg.norm(y_start)),
+                max_iter=iterations,
+                fd_noise=eq.noise,
+            )
+
+        # frozen steps: the whole solve replays the steps recorded at the predictor, one
+        # smooth map in the orbit and the parameter; the point then counts only once the
+        # steps recorded at itself hold it within tol without another iteration (solved
+        # again from it until then), as in the search (filsim.orbits.shooting)
+        anchored = eq.reanchor(y_pred)
+        res = solve(y_pred, self.settings.max_iter)
+        n_iter = res.n_iter
+        if anchored and res.success and self.settings.reanchor_rounds > 0:
+            for _ in range(self.settings.reanchor_rounds):
+                eq.reanchor(res.x)
+                res = solve(res.x, max(self.settings.max_iter - n_iter, 4))
+                n_iter += res.n_iter
+                if not res.success or res.n_iter == 0:
+                    break
+            if res.success and res.n_iter > 0:
+                res = dataclasses.replace(
+                    res, success=False, message=f"{res.message}; but not with the steps "
+                    f"recorded at its own point after {self.settings.reanchor_rounds} rounds",
+                )  # fmt: skip
         plain = res.residual_norm / max(eq.plain_norm(res.x), 1e-300)
-        return dataclasses.replace(res, relative_residual=plain)
+        return dataclasses.replace(res, relative_residual=plain, n_iter=n_iter)
 
     def record(self, y, previous_tangent, arclength, residual, n_iter) -> BranchPoint:
         eq = self.eq
@@ -606,98 +643,3 @@ def _switch(map_at, branch, bif, index, scale, settings, measure, say, amplitude
         amplitude *= 0.5
     doubled.message = f"no doubled orbit off the period doubling (last: {why})"
     return doubled
-
-
-def filament_branches(
-    scene,
-    guess,
-    period: int,
-    mubar_from: float,
-    *,
-    direction: float = 1.0,
-    rtol: float = 1e-10,
-    steps_per_period: int = 1,
-    n_shoot: int = 1,
-    settings: ArclengthSettings = ArclengthSettings(tol=1e-9),
-    switch_doublings: int = 0,
-    log_mubar: bool = False,
-    log_reference: float | None = None,
-    jvp_integrator: str | None = None,
-    progress: Callable[[str], None] | None = None,
-) -> list[Branch]:
-    """Branches of a period-``period`` orbit of the filament's map in mubar.
-
-    ``scene`` gives everything but mubar; the map
-    (:class:`~filsim.orbits.maps.ShapeMap`, ``steps_per_period``) is integrated with
-    rodas4 at ``rtol = atol = rtol`` and differentiated by its tangent equations; with
-    ``jvp_integrator`` (``ndf``) the Jacobian-vector products and the dense Jacobians
-    come from that method's exact tangent instead
-    (:class:`~filsim.orbits.maps.WithProducts`; the NDF's costs a fraction of rodas4's
-    per direction), the residuals still from rodas4. The parameter is scaled by
-    ``mubar_from`` (a step of 0.01 is 1 % of it); with ``log_mubar`` it is ``ln(mubar /
-    mubar_from)`` instead, unscaled (a step of 0.01 is 1 % of the current mubar, the
-    natural measure on a log-spaced grid; zero at the start, so that ``dF/dp``'s
-    difference step stays that of a scaled parameter), and the branches' parameters and
-    brackets are ``ln(mubar / mubar_from)``; with ``log_reference`` too, ``ln(mubar /
-    log_reference)`` (one frame for branches started at several mubar, the start at
-    ``ln(mubar_from / log_reference)``). ``settings.bounds`` are in mubar either way.
-    The orbit measure is Theta (:func:`filsim.shape.theta`, radians) at the orbit's
-    first period end. The straight filament is a family of fixed points over the
-    orientation (a multiplier 1 everywhere), for which the bordered system is singular:
-    follow buckled orbits.
-    """
-    from .. import shape
-    from ..strobe import with_tangent_method
-    from .maps import ShapeMap, WithProducts
-
-    base = with_tangent_method(scene.replace({"integrator.rtol": rtol, "integrator.atol": rtol}))
-
-    if jvp_integrator not in (None, "ndf"):
-        raise ValueError(f"`jvp_integrator` must be 'ndf' or None, got {jvp_integrator!r}")
-
-    def map_at(mubar):
-        scene_at = base.replace({"filament.mubar": float(mubar)})
-        residual_map = ShapeMap(
-            scene_at, jvp_method="tangent", steps_per_period=int(steps_per_period)
-        )
-        if jvp_integrator is None:
-            return residual_map
-        products = scene_at.replace({"integrator.method": jvp_integrator})
-        return WithProducts(
-            residual_map,
-            ShapeMap(products, jvp_method="tangent", steps_per_period=int(steps_per_period)),
-        )
-
-    first_map = map_at(mubar_from)
-
-    def theta(orbit):
-        return float(shape.theta(first_map.to_positions(orbit[0])))
-
-    start, scale, at = float(mubar_from), abs(float(mubar_from)), map_at
-    if log_mubar:
-        reference = float(mubar_from if log_reference is None else log_reference)
-        if not reference > 0:
-            raise ValueError(f"`log_reference` must be positive, got {log_reference}")
-        low, high = settings.bounds
-        settings = dataclasses.replace(
-            settings,
-            bounds=tuple(math.log(b / reference) if b > 0 else -math.inf for b in (low, high)),
-        )
-        start, scale = math.log(float(mubar_from) / reference), 1.0
-
-        def at(log_ratio):
-            return map_at(reference * math.exp(log_ratio))
-
-    return follow_branches(
-        at,
-        guess,
-        period,
-        start,
-        direction=direction,
-        n_shoot=n_shoot,
-        scale=scale,
-        settings=settings,
-        measure=theta,
-        switch_doublings=switch_doublings,
-        progress=progress,
-    )

@@ -2,7 +2,7 @@
 
 Every period-1 orbit that the cycle search converged in a sigma column is
 followed in mubar by pseudo-arclength
-(:func:`~filsim.orbits.arclength.filament_branches`, in ``ln mubar``, so that a
+(:func:`~filsim.orbits.filament_branches.filament_branches`, in ``ln mubar``, so that a
 step is a fixed fraction of mubar on the log-spaced grid), and the
 bifurcations on the way are named. The backend of the workflow's ``branches``
 rule.
@@ -52,8 +52,9 @@ from ..io import (
     scene_from_dataset,
     write_dataset,
 )
-from .arclength import ArclengthSettings, Branch, filament_branches
+from .arclength import ArclengthSettings, Branch
 from .branch_data import branches_dataset
+from .filament_branches import filament_branches
 from .maps import ShapeMap
 
 # the straight filament: no turning angle above this [rad] (the criterion of
@@ -80,6 +81,7 @@ BRANCH_DEFAULTS: dict[str, Any] = {
     "above": 0.0,
     "duplicate_tol": 1.0e-6,
     "jvp_integrator": None,
+    "map_integrator": None,
     "rms_state": False,
     "rows_around": 1,
     "reach_tol": 5.0e-3,
@@ -265,7 +267,7 @@ def row_bounds(p, mubars, row: int, lead: bool = False) -> tuple[float, float]:
 
 def _filament_follower(p, progress):
     """``follow(scene, z, mubar_from, mubar_first, direction, settings)`` by
-    :func:`~filsim.orbits.arclength.filament_branches`, in ``ln(mubar / mubar_first)``."""
+    :func:`~filsim.orbits.filament_branches.filament_branches`, in ``ln(mubar / mubar_first)``."""
 
     def follow(scene, z, mubar_from, mubar_first, direction, settings):
         return filament_branches(
@@ -282,6 +284,7 @@ def _filament_follower(p, progress):
             log_mubar=True,
             log_reference=mubar_first,
             jvp_integrator=p["jvp_integrator"],
+            map_integrator=p["map_integrator"],
             progress=progress,
         )
 

@@ -218,6 +218,15 @@ class ShapeMap:
         """The same flow with ``steps`` map steps per period."""
         return dataclasses.replace(self, steps_per_period=int(steps))
 
+    def with_book(self, book: ScheduleBook) -> ShapeMap:
+        """This map keeping its anchors in ``book``, which other maps may share: maps of
+        one flow at several parameters (mubar) that share a book replay the same steps
+        at all of them, so the map is smooth in the parameter too (arclength
+        continuation differentiates it there)."""
+        out = dataclasses.replace(self)
+        object.__setattr__(out, "book", book)
+        return out
+
     def segment_maps(self, m: int) -> list[ShapeMap]:
         """Maps for ``m`` shooting segments: with frozen steps, one per segment, each with
         an empty book and a wide anchor radius (:data:`SEGMENT_ANCHOR_RADIUS`): a segment

@@ -443,3 +443,39 @@ def test_points_on_an_anchored_map_count_once_its_own_anchor_holds_them(rounds):
         assert off <= 1e-11
     else:
         assert off > 1e-9
+
+
+def test_stations_converge_the_branch_at_given_parameters_each_time_it_passes():
+    """The cubic's branch passes r = -0.05 three times (rising, between the folds, rising
+    again): three stations, each at r = -0.05 exactly, on the three roots of
+    x^3 - x^2 = -0.05, with the multiplier 1 + 2x - 3x^2 and the stability it gives."""
+    x0 = -0.3
+    settings = ArclengthSettings(bounds=(-0.5, 0.5), locate_tol=LOCATE, stations=(-0.05, 0.7))
+    (branch,) = follow_branches(cubic, np.array([x0]), 1, x0**3 - x0**2, settings=settings)
+    assert [st.parameter for st in branch.stations] == [-0.05] * 3
+    x = np.array([st.orbit[0, 0] for st in branch.stations])
+    roots = np.sort(np.roots([1.0, -1.0, 0.0, 0.05]).real)
+    assert x == pytest.approx(roots, abs=1e-10)
+    for st, xs in zip(branch.stations, x, strict=True):
+        assert st.floquet[0].real == pytest.approx(1 + 2 * xs - 3 * xs**2, abs=1e-9)
+        assert st.residual <= settings.tol
+    assert [st.stable for st in branch.stations] == [True, False, True]
+    # in arclength order, between the points of the steps that passed them
+    s = [st.arclength for st in branch.stations]
+    assert s == sorted(s) and s[0] > 0.0
+
+
+def test_stations_in_the_branches_dataset(tmp_path):
+    settings = ArclengthSettings(bounds=(2.5, 2.9), locate_tol=LOCATE, stations=(2.6, 2.75))
+    branches = follow_branches(logistic, np.array([0.6]), 1, 2.8, settings=settings)
+    branches += follow_branches(
+        logistic, np.array([0.6]), 1, 2.8, settings=settings, direction=-1.0
+    )
+    back = read_dataset(write_dataset(branches_dataset(branches, "r"), tmp_path / "b.nc"))
+    assert back.sizes["station"] == 2
+    assert list(back["station_branch"].values) == [1, 1]
+    r = back["station_r"].values
+    assert list(r) == [2.75, 2.6]
+    assert back["station_state"].values[:, 0] == pytest.approx(1.0 - 1.0 / r, abs=1e-10)
+    assert back["station_floquet_real"].values[:, 0] == pytest.approx(2.0 - r, abs=1e-9)
+    assert np.all(back["station_stable"].values == 1)

@@ -52,6 +52,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 
 from .bifurcations import (
     PERIOD_DOUBLING,
@@ -71,6 +72,10 @@ from .shooting import (
     segment_starts,
 )
 
+# dense Jacobians of recorded points kept for the corrector's preconditioner (a bisection
+# steps from the point before a bifurcation, a station from the point after it)
+KEPT_JACOBIANS = 3
+
 
 @dataclass
 class Branch:
@@ -82,6 +87,9 @@ class Branch:
     segments: the map steps of each shooting segment. n_map, n_jvp: segment
     integrations for residuals and for Jacobian products (a dense segment
     Jacobian counts as ``n`` products); wall_time_s: time spent following it.
+    stations: the orbits converged at the parameters of ``ArclengthSettings.stations``
+    that a step passed, the parameter fixed, in the order passed (a branch that turns
+    at a fold and comes back passes a station twice).
     """
 
     period: int
@@ -94,6 +102,7 @@ class Branch:
     n_map: int = 0
     n_jvp: int = 0
     wall_time_s: float = 0.0
+    stations: list[BranchPoint] = field(default_factory=list)
 
 
 # ==========================================================================
@@ -271,6 +280,9 @@ class ArclengthSettings:
     in the parameter does not shrink as ``sqrt(m n)`` where the orbit changes with it;
     ``max_turn`` then bounds the turn of the unweighted tangent too, since the
     weighted one, dominated by the parameter, hardly turns where the orbit jumps.
+    stations: values of ``lambda`` at which the branch's orbit is converged as well, the
+    parameter fixed, wherever a step passes one (``Branch.stations``): the grid's rows,
+    say, so that an orbit found there can be compared with the branch's own.
     reanchor_rounds: on an anchored map (frozen steps), the solves from a converged point
     with the steps recorded at it, at most, before the point is rejected (0: a point
     solved with its predictor's steps is accepted as it is).
@@ -289,6 +301,7 @@ class ArclengthSettings:
     max_time_s: float = math.inf
     bounds: tuple[float, float] = (-math.inf, math.inf)
     rms_state: bool = False
+    stations: tuple[float, ...] = ()
     reanchor_rounds: int = 3
 
     def weight(self, n_unknowns: int) -> float:
@@ -305,9 +318,49 @@ class _Follower:
         self.settings = settings
         self.measure = measure
         self.say = say
+        # the dense [F_X F_p] of the last few recorded points, by id (with the point,
+        # which keeps the id taken): the corrector's preconditioner from them
+        self._jacobians: dict[int, tuple[BranchPoint, np.ndarray]] = {}
 
-    def correct(self, y_pred, normal):
-        """Solve ``F = 0`` on the hyperplane through ``y_pred`` normal to ``normal``."""
+    def _keep_jacobian(self, point: BranchPoint, jac: np.ndarray) -> None:
+        while len(self._jacobians) >= KEPT_JACOBIANS:
+            self._jacobians.pop(next(iter(self._jacobians)))
+        self._jacobians[id(point)] = (point, jac)
+
+    def _preconditioned(self, residual, jvp, point, normal):
+        """``linear_model`` of the Newton solver: GMRES on ``J M^-1``, right-preconditioned
+        by the LU of ``M = [F_X F_p; normal^T]`` at ``point`` (a recorded point near the
+        solution), or None without one. Unpreconditioned, GMRES on the bordered
+        multiple-shooting system took its full 100 dimensions at every iteration at
+        sigma 1, mubar 9.57e5 and Newton stalled at |F| 1e-5."""
+        kept = self._jacobians.get(id(point)) if point is not None else None
+        if kept is None or kept[0] is not point:
+            return None
+        lu = scipy.linalg.lu_factor(np.vstack([kept[1], normal[None, :]]), check_finite=False)
+
+        def linear_model(y, fy):
+            directions = []
+            # M^-1 / c with |M^-1 F| = c |F|: then u = c M dx has the size of the step dx,
+            # which the solver's trust region bounds
+            f_norm = float(np.linalg.norm(fy))
+            c = float(np.linalg.norm(scipy.linalg.lu_solve(lu, fy, check_finite=False)))
+            c = c / f_norm if f_norm > 0 and c > 0 else 1.0
+
+            def matvec(u):
+                v = scipy.linalg.lu_solve(lu, u, check_finite=False) / c
+                directions.append(v)
+                return jvp(y, v)
+
+            def lift(c):
+                return np.asarray(directions[: c.size]).T @ c
+
+            return matvec, fy, lift
+
+        return linear_model
+
+    def correct(self, y_pred, normal, near: BranchPoint | None = None):
+        """Solve ``F = 0`` on the hyperplane through ``y_pred`` normal to ``normal``
+        (preconditioned by the Jacobian of the recorded point ``near``, if kept)."""
         eq = self.eq
 
         def residual(y):
@@ -316,6 +369,8 @@ class _Follower:
         def jvp(y, v):
             return np.concatenate([eq.jvp(y, v), [normal @ v]])
 
+        model = self._preconditioned(residual, jvp, near, normal)
+
         def solve(y_start, iterations):
             # the tolerance is relative to |(X, p)|, not to the weighted |Y|: Newton stops
             # at |F| <= tol' |Y|, so tol' = tol |(X, p)| / |Y|
@@ -323,6 +378,7 @@ class _Follower:
                 residual,
                 y_start,
                 jvp=jvp,
+                linear_model=model,
                 tol=self.settings.tol * eq.plain_norm(y_start) / float(np.linalg.norm(y_start)),
                 max_iter=iterations,
                 fd_noise=eq.noise,
@@ -353,12 +409,13 @@ class _Follower:
     def record(self, y, previous_tangent, arclength, residual, n_iter) -> BranchPoint:
         eq = self.eq
         blocks = eq.segment_jacobians(y)
-        t = _tangent(eq.jacobian(y, blocks), previous_tangent)
+        jac = eq.jacobian(y, blocks)
+        t = _tangent(jac, previous_tangent)
         x, p = eq.split(y)
         fmap = eq.fmap(p)
         orbit = orbit_points(fmap, x, eq.segments)
         mu = _sorted_multipliers(_monodromy(blocks))
-        return BranchPoint(
+        point = BranchPoint(
             parameter=p * eq.scale,
             arclength=float(arclength),
             shooting_points=x.copy(),
@@ -370,6 +427,8 @@ class _Follower:
             n_iter=int(n_iter),
             measure=float(self.measure(orbit)),
         )
+        self._keep_jacobian(point, jac)
+        return point
 
     def y_of(self, point: BranchPoint) -> np.ndarray:
         return self.eq.y_from(point.shooting_points, point.parameter / self.eq.scale)
@@ -379,7 +438,7 @@ class _Follower:
         y0 = self.y_of(point)
         y_pred = y0 + h * point.tangent
         try:
-            res = self.correct(y_pred, point.tangent)
+            res = self.correct(y_pred, point.tangent, near=point)
         except MAP_ERRORS as err:
             return None, f"map failed: {err}"
         if not res.success:
@@ -401,6 +460,44 @@ class _Follower:
             if plain > self.settings.max_turn:
                 return None, f"the unweighted tangent turned by {plain:.3g} rad"
         return new, ""
+
+    def station(self, before: BranchPoint, after: BranchPoint, value: float):
+        """The orbit at ``lambda = value``, which the step from ``before`` to ``after``
+        passed: solved with the parameter fixed from the chord between them, or
+        ``(None, why)``."""
+        eq = self.eq
+        y_a, y_b = self.y_of(before), self.y_of(after)
+        q = float(value) / eq.scale
+        t = (q - y_a[-1]) / (y_b[-1] - y_a[-1])
+        y_pred = (1.0 - t) * y_a + t * y_b
+        y_pred[-1] = q
+        normal = np.zeros_like(y_pred)
+        normal[-1] = 1.0
+        try:
+            res = self.correct(y_pred, normal, near=after)
+            if not res.success:
+                return None, res.message
+            s = before.arclength + t * (after.arclength - before.arclength)
+            return self.record(res.x, after.tangent, s, res.relative_residual, res.n_iter), ""
+        except (MAP_ERRORS, np.linalg.LinAlgError) as err:
+            return None, f"map, tangent or multipliers failed: {err}"
+
+    def stations_passed(self, branch: Branch, before: BranchPoint, after: BranchPoint):
+        """Converge the branch at every station the step from ``before`` to ``after``
+        passed (its end included, its start not)."""
+        a, b = before.parameter, after.parameter
+        lo, hi = sorted((a, b))
+        for value in sorted(self.settings.stations, reverse=b < a):
+            if not (lo < value < hi or value == b):
+                continue
+            got, why = (after, "") if value == b else self.station(before, after, value)
+            if got is None:
+                branch.failures.append((after.arclength, f"station lambda = {value:.10g}: {why}"))
+                self.say(f"    station lambda = {value:.10g} not converged ({why})")
+                continue
+            branch.stations.append(got)
+            self.say(f"    station lambda = {value:.10g}: measure {got.measure:.6g}, "
+                     f"{got.n_unstable} unstable, {got.n_iter} iterations")  # fmt: skip
 
     def locate(self, index, before: BranchPoint, after: BranchPoint, name: str, kind: str):
         """Bisect the step from ``before`` to ``after`` on the sign ``name``."""
@@ -464,6 +561,7 @@ class _Follower:
             self.say(f"  s = {new.arclength:.6g}: lambda = {new.parameter:.10g}, "
                      f"measure {new.measure:.6g}, {new.n_unstable} unstable, "
                      f"{new.n_iter} iterations")  # fmt: skip
+            self.stations_passed(branch, last, new)
             if new.minimal_period < branch.period:
                 branch.message = (
                     f"the orbit has minimal period {new.minimal_period} at lambda = "

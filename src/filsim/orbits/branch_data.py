@@ -26,7 +26,13 @@ def branches_dataset(
     bifurcation: ``bifurcation_kind``, ``bifurcation_branch``,
     ``bifurcation_point`` (the point before it), ``bifurcation_parameter``
     (estimate), ``bifurcation_low``/``bifurcation_high`` (the bracket),
-    ``bifurcation_multiplier_real``/``_imag``. Attributes: ``attrs``, the
+    ``bifurcation_multiplier_real``/``_imag``. Per station (dimension ``station``: a
+    branch's orbit converged at one of ``ArclengthSettings.stations``, the parameter
+    fixed): ``station_branch``, ``station_<parameter>``, ``station_arclength``,
+    ``station_measure``, ``station_residual``, ``station_n_iter``, ``station_stable``,
+    ``station_n_unstable``, ``station_minimal_period``,
+    ``station_floquet_real``/``_imag(station, multiplier)``,
+    ``station_state(station, component)``. Attributes: ``attrs``, the
     settings (``arclength.*``) and :func:`filsim.io.file_attrs`.
     """
     import xarray as xr
@@ -34,18 +40,28 @@ def branches_dataset(
     from ..io import attr_value, complete_cf, file_attrs, netcdf_attrs
 
     points = [(b, pt) for b, br in enumerate(branches) for pt in br.points]
-    n_mult = max((pt.floquet.size for _, pt in points), default=0)
-    size = max((pt.orbit.shape[1] for _, pt in points), default=0)
-    mult = np.full((len(points), n_mult), np.nan + 0j)
-    state = np.full((len(points), size), np.nan)
-    for i, (_, pt) in enumerate(points):
-        mult[i, : pt.floquet.size] = pt.floquet
-        state[i, : pt.orbit.shape[1]] = pt.orbit[0]
+    stations = [(b, pt) for b, br in enumerate(branches) for pt in br.stations]
+    n_mult = max((pt.floquet.size for _, pt in points + stations), default=0)
+    size = max((pt.orbit.shape[1] for _, pt in points + stations), default=0)
+
+    def multipliers_and_states(pts):
+        mult = np.full((len(pts), n_mult), np.nan + 0j)
+        state = np.full((len(pts), size), np.nan)
+        for i, (_, pt) in enumerate(pts):
+            mult[i, : pt.floquet.size] = pt.floquet
+            state[i, : pt.orbit.shape[1]] = pt.orbit[0]
+        return mult, state
+
+    mult, state = multipliers_and_states(points)
+    station_mult, station_state = multipliers_and_states(stations)
     offsets = np.cumsum([0] + [len(br.points) for br in branches])
     bifs = [(b, bif) for b, br in enumerate(branches) for bif in br.bifurcations]
 
     def per_point(get, dtype):
         return np.array([get(pt) for _, pt in points], dtype=dtype)
+
+    def per_station(get, dtype):
+        return np.array([get(pt) for _, pt in stations], dtype=dtype)
 
     data = {
         "point_branch": (("point",), np.array([b for b, _ in points], dtype=np.int32)),
@@ -60,6 +76,21 @@ def branches_dataset(
         "floquet_real": (("point", "multiplier"), mult.real.copy()),
         "floquet_imag": (("point", "multiplier"), mult.imag.copy()),
         "state": (("point", "component"), state),
+        "station_branch": (("station",), np.array([b for b, _ in stations], dtype=np.int32)),
+        f"station_{parameter}": (("station",), per_station(lambda p: p.parameter, np.float64)),
+        "station_arclength": (("station",), per_station(lambda p: p.arclength, np.float64)),
+        "station_measure": (("station",), per_station(lambda p: p.measure, np.float64)),
+        "station_residual": (("station",), per_station(lambda p: p.residual, np.float64)),
+        "station_n_iter": (("station",), per_station(lambda p: p.n_iter, np.int32)),
+        "station_stable": (("station",), per_station(lambda p: p.stable, np.int8)),
+        "station_n_unstable": (("station",), per_station(lambda p: p.n_unstable, np.int32)),
+        "station_minimal_period": (
+            ("station",),
+            per_station(lambda p: p.minimal_period, np.int32),
+        ),
+        "station_floquet_real": (("station", "multiplier"), station_mult.real.copy()),
+        "station_floquet_imag": (("station", "multiplier"), station_mult.imag.copy()),
+        "station_state": (("station", "component"), station_state),
         "branch_period": (("branch",), np.array([br.period for br in branches], np.int32)),
         "branch_origin": (("branch",), np.array([br.origin for br in branches], dtype=str)),
         "branch_message": (("branch",), np.array([br.message for br in branches], dtype=str)),
@@ -103,6 +134,18 @@ def branches_dataset(
         "floquet_real": "Floquet multiplier, real part",
         "floquet_imag": "Floquet multiplier, imaginary part",
         "state": "first orbit point",
+        "station_branch": "branch the station point belongs to",
+        f"station_{parameter}": f"{parameter} of the station (fixed in its solve)",
+        "station_arclength": "arclength of the station, interpolated in its step",
+        "station_measure": "orbit measure at the station",
+        "station_residual": "relative residual |F|/|Y| at the station",
+        "station_n_iter": "corrector iterations at the station",
+        "station_stable": "1 if every Floquet multiplier at the station is inside the unit circle",
+        "station_n_unstable": "Floquet multipliers outside the unit circle at the station",
+        "station_minimal_period": "minimal period of the orbit at the station",
+        "station_floquet_real": "Floquet multiplier at the station, real part",
+        "station_floquet_imag": "Floquet multiplier at the station, imaginary part",
+        "station_state": "first orbit point at the station",
         "branch_period": "period solved for on the branch",
         "branch_origin": "where the branch started",
         "branch_message": "why the branch ended",
@@ -124,6 +167,7 @@ def branches_dataset(
             "point": np.arange(len(points)),
             "branch": np.arange(len(branches)),
             "bifurcation": np.arange(len(bifs)),
+            "station": np.arange(len(stations)),
             "multiplier": np.arange(n_mult),
             "component": np.arange(size),
         },
@@ -137,6 +181,7 @@ def branches_dataset(
             "point": "point index along the branches",
             "branch": "branch index",
             "bifurcation": "bifurcation index",
+            "station": "station index: a branch's orbit converged at a given parameter",
             "multiplier": "Floquet multiplier rank, largest modulus first",
             "component": "component of the orbit point",
         },

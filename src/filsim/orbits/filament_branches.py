@@ -49,18 +49,18 @@ def filament_branches(
     (:mod:`filsim.frozen_steps`), smooth to round-off in the orbit and in mubar: the maps
     at every mubar share one book of anchors, cleared at each corrector solve, so a
     solve replays the steps recorded at its predictor, and a point counts once the
-    steps recorded at itself hold it (``settings.reanchor_rounds``). The parameter is scaled by
-    ``mubar_from`` (a step of 0.01 is 1 % of it); with ``log_mubar`` it is ``ln(mubar /
+    steps recorded at itself hold it (``settings.reanchor_rounds``). The parameter is
+    scaled by ``mubar_from`` (a step of 0.01 is 1 % of it); with ``log_mubar`` it is ``ln(mubar /
     mubar_from)`` instead, unscaled (a step of 0.01 is 1 % of the current mubar, the
     natural measure on a log-spaced grid; zero at the start, so that ``dF/dp``'s
     difference step stays that of a scaled parameter), and the branches' parameters and
     brackets are ``ln(mubar / mubar_from)``; with ``log_reference`` too, ``ln(mubar /
     log_reference)`` (one frame for branches started at several mubar, the start at
-    ``ln(mubar_from / log_reference)``). ``settings.bounds`` are in mubar either way.
-    The orbit measure is Theta (:func:`filsim.shape.theta`, radians) at the orbit's
-    first period end. The straight filament is a family of fixed points over the
-    orientation (a multiplier 1 everywhere), for which the bordered system is singular:
-    follow buckled orbits.
+    ``ln(mubar_from / log_reference)``). ``settings.bounds`` and ``settings.stations``
+    are in mubar either way. The orbit measure is Theta (:func:`filsim.shape.theta`,
+    radians) at the orbit's first period end. The straight filament is a family of fixed
+    points over the orientation (a multiplier 1 everywhere), for which the bordered
+    system is singular: follow buckled orbits.
     """
     from .. import shape
     from ..frozen_steps import ScheduleBook
@@ -110,6 +110,7 @@ def filament_branches(
         settings = dataclasses.replace(
             settings,
             bounds=tuple(math.log(b / reference) if b > 0 else -math.inf for b in (low, high)),
+            stations=tuple(math.log(v / reference) for v in settings.stations if v > 0),
         )
         start, scale = math.log(float(mubar_from) / reference), 1.0
 

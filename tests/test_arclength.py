@@ -479,3 +479,43 @@ def test_stations_in_the_branches_dataset(tmp_path):
     assert back["station_state"].values[:, 0] == pytest.approx(1.0 - 1.0 / r, abs=1e-10)
     assert back["station_floquet_real"].values[:, 0] == pytest.approx(2.0 - r, abs=1e-9)
     assert np.all(back["station_stable"].values == 1)
+
+
+def test_the_corrector_is_preconditioned_by_the_last_points_jacobian(monkeypatch):
+    """Fixed points of x' = D x + r c + x^2 / 10 with D - I spread over five decades: GMRES
+    on the bare bordered system needs about as many dimensions as unknowns, preconditioned
+    by the LU of the last point's bordered Jacobian (nearly this one) a few. Without the
+    preconditioner the corrector runs into the 100-dimension cap at every iteration."""
+    import filsim.orbits.arclength as arclength
+
+    n = 150
+    d = 1.0 - np.logspace(-2, 3, n)
+    c = np.linspace(0.5, 1.5, n)
+
+    def at(r):
+        return IteratedMap(lambda x: d * x + r * c + 0.1 * x**2, lambda x, v: (d + 0.2 * x) * v)
+
+    dims = []
+    solver = arclength.newton_krylov_hookstep
+
+    def counted(*args, **kwargs):
+        kwargs["callback"] = lambda info: dims.append(info["krylov_dim"])
+        return solver(*args, **kwargs)
+
+    monkeypatch.setattr(arclength, "newton_krylov_hookstep", counted)
+    settings = ArclengthSettings(bounds=(-1.0, 0.2), tol=1e-12, max_points=6, step=0.05)
+
+    def follow(points):
+        dims.clear()
+        (branch,) = follow_branches(
+            at, np.zeros(n), 1, 0.0, settings=dataclasses.replace(settings, max_points=points)
+        )
+        assert len(branch.points) == points
+        for p in branch.points:
+            x = p.orbit[0]
+            assert np.abs(d * x + p.parameter * c + 0.1 * x**2 - x).max() <= 1e-10
+        return list(dims)
+
+    assert max(follow(6)) <= 15  # 5 to 11 here
+    monkeypatch.setattr(arclength._Follower, "_preconditioned", lambda *args: None)
+    assert min(follow(2)) == 100  # one step

@@ -22,8 +22,10 @@ from filsim.orbits.grid_branches import (
     CONTINUED,
     DUPLICATE,
     FOLLOWED,
+    INTERPOLATED,
     NO_START,
     REACHED,
+    STATION,
     STRAIGHT,
     STRAIGHT_ANGLE,
     branch_distance,
@@ -122,12 +124,20 @@ def family(z, ratio):
     return out
 
 
-def drawing_follower(calls, fold=5.0e4):
+def drawing_follower(calls, fold=5.0e4, stations=True):
     """A follower that draws :func:`family` from the start in steps of 0.05 in ln mubar,
     in ln(mubar / mubar_first), to its first point outside the bounds or, from below
-    ``fold``, to a made-up fold there; it records each call."""
+    ``fold``, to a made-up fold there, with the family's orbit at each station it passes
+    (none without ``stations``); it records each call."""
     from filsim.orbits.arclength import Branch
     from filsim.orbits.bifurcations import BranchPoint
+
+    def point(z, mubar, mubar_from, mubar_first, s):
+        at = family(z, mubar / mubar_from)
+        return BranchPoint(
+            math.log(mubar / mubar_first), s, at[None], np.zeros(at.size + 1), at[None],
+            np.array([0.5 + 0j]), 1, 1e-12, 2, 0.0,
+        )  # fmt: skip
 
     def follow(scene, z, mubar_from, mubar_first, direction, settings):
         calls.append((mubar_from, direction, settings.bounds))
@@ -135,11 +145,13 @@ def drawing_follower(calls, fold=5.0e4):
         low, high = settings.bounds
         mubar, s = mubar_from, 0.0
         while True:
-            at = family(z, mubar / mubar_from)
-            branch.points.append(BranchPoint(
-                math.log(mubar / mubar_first), s, at[None], np.zeros(at.size + 1), at[None],
-                np.array([0.5 + 0j]), 1, 1e-12, 2, 0.0,
-            ))  # fmt: skip
+            if branch.points and stations:
+                lo, hi = sorted((mubar, mubar * math.exp(-0.05 * direction)))
+                branch.stations += [
+                    point(z, v, mubar_from, mubar_first, s) for v in settings.stations
+                    if lo < v < hi or v == mubar
+                ]  # fmt: skip
+            branch.points.append(point(z, mubar, mubar_from, mubar_first, s))
             if not low <= mubar <= high:
                 branch.message = "left the bounds"
                 return [branch]
@@ -194,8 +206,9 @@ def test_the_column_plan_chains_branches_through_the_rows(tmp_path):
         "mubar 33500, up", "mubar 44700, up", "mubar 44700, down", "mubar 66700, up",
         "mubar 66700, down", "mubar 95700, up",
     ]  # fmt: skip
-    # on a branch: the interpolated family is close; the nearest branch is named
-    assert starts[1].nearest_branch == 0 and starts[1].branch_distance < 1e-3
+    # on a branch: its station at the row holds the row's orbit; the branch is named
+    assert starts[1].nearest_branch == 0 and starts[1].branch_distance < 1e-12
+    assert starts[1].distance_from == STATION and "own orbit" in starts[1].reason
     assert starts[4].nearest_branch == 3 and "followed on up" in starts[4].reason
     assert starts[6].nearest_branch == 5 and "branch 5" in starts[6].reason
     # the second orbit is far from the first branch; nothing passes 6.67e4 before row 2
@@ -218,6 +231,38 @@ def test_the_column_plan_chains_branches_through_the_rows(tmp_path):
     starts, _, _ = follow_column(files, {"rows_around": None}, follow=drawing_follower(calls))
     assert {bounds for _, _, bounds in calls} == {(low, grid[4])}
     assert CONTINUED not in {s.status for s in starts}
+
+
+@pytest.mark.parametrize("stations", [True, False])
+def test_a_rows_orbit_is_on_a_branch_by_the_branchs_own_orbit_at_that_row(tmp_path, stations):
+    """An orbit 3e-3 (relative) from the branch's own orbit at its row is another orbit
+    (beyond station_tol 1e-3): followed. Where the branch has no station at the row, the
+    interpolation between its points stands in, and within reach_tol 5e-3 it counts as
+    on the branch."""
+    bent = 0.2 * np.sin(np.linspace(0.3, 2.8, N - 2))
+    z0 = orbit(bent, 1.2).z_star
+    grid = [3.35e4, 4.47e4]
+    on = family(z0, grid[1] / grid[0])
+    offset = np.zeros_like(on)
+    offset[: N - 2] = 3e-3 * np.linalg.norm(on) / math.sqrt(N - 2)
+    files = [
+        cycle_file(tmp_path, "r0", [orbit(bent, 1.2)], grid[0]),
+        cycle_file(tmp_path, "r1", [orbit((on + offset)[: N - 2], 1.2)], grid[1]),
+    ]
+    follower = drawing_follower([], stations=stations)
+    starts, branches, info = follow_column(files, {}, follow=follower)
+    assert starts[1].nearest_branch == 0
+    assert starts[1].branch_distance == pytest.approx(3e-3, rel=1e-2 if stations else 0.2)
+    if stations:
+        assert starts[1].status == FOLLOWED and starts[1].distance_from == STATION
+        assert [len(b.stations) for b in branches] == [1, 0, 1]  # row 1 up: no row above
+        ds = grid_branches_dataset_of(starts, branches, info)
+        assert list(ds["station_row"].values) == [1, 0]
+        assert ds["station_mubar"].values == pytest.approx([grid[1], grid[0]], rel=1e-12)
+        assert list(ds["start_distance_from"].values) == ["", STATION]
+    else:
+        assert starts[1].status == REACHED and starts[1].distance_from == INTERPOLATED
+        assert "interpolated" in starts[1].reason
 
 
 def grid_branches_dataset_of(starts, branches, info):

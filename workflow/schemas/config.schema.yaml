@@ -491,11 +491,21 @@ properties:
           reach_tol:
             description: >
               relative distance from an earlier branch (interpolated at its mubar) within
-              which a row's orbit counts as on it and starts no branch of its own
-              (distinct period-1 orbits of one cell were found 1.7 % apart)
+              which a row's orbit counts as on it and starts no branch of its own, where
+              the branch has no station at the row (distinct period-1 orbits of one cell
+              were found 1.7 % apart)
             type: number
             exclusiveMinimum: 0
             default: 5.0e-3
+          station_tol:
+            description: >
+              relative distance from a branch's own orbit converged at the row (its
+              station there) within which a row's orbit is that orbit (the bound of one
+              orbit across maps, filsim.orbits.search.ACROSS_MAPS_TOL); reach_tol
+              stands in where the branch has no station at the row
+            type: number
+            exclusiveMinimum: 0
+            default: 1.0e-3
   drag_comparison:
     description: local vs Rotne-Prager drag at a few points (filsim.studies.drag.drag_comparison_to_file)
     type: object

@@ -11,7 +11,6 @@ The rows are taken from the smallest mubar up. The orbits of the lowest row
 with one to follow are followed up through the column's rows, or to where they
 end (a fold where they turn back, a bifurcation off them, or their map
 failing). An orbit of a later row that no branch followed so far passes
-(within ``reach_tol`` of a period-1 branch interpolated at the row's mubar)
 starts a branch of its own, followed down and up, each direction to
 ``rows_around`` rows from its start (or through the column, with
 ``rows_around`` null) or to where it ends. An orbit that an earlier branch
@@ -20,6 +19,15 @@ branch stopped at the orbit's row as its upper bound, the orbit takes it on up
 (:data:`CONTINUED`) to the next bound. So a branch goes up the column row by
 row while it lives, each stretch with its own ``max_time_s``, and every
 stretch between two rows that holds a followed orbit is covered once.
+
+Whether a branch passes a row's orbit is decided on the branch's own orbit at
+that row: every branch is converged at each grid row it passes, the mubar
+fixed (its *stations*, :attr:`ArclengthSettings.stations`), and a row's orbit
+within ``station_tol`` of a station there (the bound of one orbit across maps,
+:data:`~filsim.orbits.search.ACROSS_MAPS_TOL`; distinct period-1 orbits of one
+cell were found 1.7 % apart) is on that branch. Where a branch passed a row
+without a converged station, its points interpolated at the row's mubar stand
+in, within ``reach_tol``.
 
 Two kinds of start are not followed, each with its reason in the output:
 
@@ -56,6 +64,7 @@ from .arclength import ArclengthSettings, Branch
 from .branch_data import branches_dataset
 from .filament_branches import filament_branches
 from .maps import ShapeMap
+from .search import ACROSS_MAPS_TOL
 
 # the straight filament: no turning angle above this [rad] (the criterion of
 # filsim.report.table2_entries.classify_table2, which counts the straight fixed point apart)
@@ -85,6 +94,7 @@ BRANCH_DEFAULTS: dict[str, Any] = {
     "rms_state": False,
     "rows_around": 1,
     "reach_tol": 5.0e-3,
+    "station_tol": ACROSS_MAPS_TOL,
 }
 
 FOLLOWED = "followed"
@@ -93,6 +103,10 @@ DUPLICATE = "skipped: duplicate"
 REACHED = "on an earlier branch"
 CONTINUED = "followed on from an earlier branch"
 NO_START = "no period-1 orbit converged in the column"
+
+# how a row's orbit was compared with a branch (Start.distance_from)
+STATION = "station"
+INTERPOLATED = "interpolated"
 
 
 @dataclasses.dataclass
@@ -106,7 +120,9 @@ class Start:
     reason: the status in words, with the numbers behind it. branches: indices
     of its branches in the output (up, then down, each followed by any doubled
     ones). nearest_branch, branch_distance: the branch followed before it that
-    passes nearest at its mubar, and that relative distance (-1 and inf: none).
+    passes nearest at its mubar, and that relative distance (-1 and inf: none);
+    distance_from: :data:`STATION` (the branch's own orbit converged at this mubar)
+    or :data:`INTERPOLATED` (between its points; a branch without a station here).
     """
 
     cycle: int
@@ -120,6 +136,7 @@ class Start:
     mubar: float = math.nan
     nearest_branch: int = -1
     branch_distance: float = math.inf
+    distance_from: str = ""
 
 
 def _period1_orbits(ds, tol: float) -> list[int]:
@@ -226,7 +243,29 @@ def branch_distance(fmap: ShapeMap, branch: Branch, parameter: float, z) -> floa
     return best
 
 
-def _settings(p, low: float, high: float) -> ArclengthSettings:
+def station_distance(fmap: ShapeMap, branch: Branch, parameter: float, z) -> float:
+    """Relative distance of ``z`` from the nearest of ``branch``'s orbits converged at
+    ``parameter`` (its stations there), ``inf`` without one."""
+    near = [
+        _distance(fmap, z, st.orbit[0])
+        for st in branch.stations
+        if abs(st.parameter - parameter) <= 1e-9 * max(1.0, abs(parameter))
+    ]
+    return min(near, default=math.inf)
+
+
+def _compared(fmap, branch: Branch, parameter: float, z, p) -> tuple[float, str, bool]:
+    """``(distance, how, on)``: a row's orbit against a branch, by the branch's station at
+    the row when it has one (within ``station_tol``: the same orbit), else by
+    interpolation between its points (within ``reach_tol``)."""
+    d = station_distance(fmap, branch, parameter, z)
+    if math.isfinite(d):
+        return d, STATION, d <= float(p["station_tol"])
+    d = branch_distance(fmap, branch, parameter, z)
+    return d, INTERPOLATED, d <= float(p["reach_tol"])
+
+
+def _settings(p, low: float, high: float, stations=()) -> ArclengthSettings:
     return ArclengthSettings(
         step=float(p["step"]),
         min_step=float(p["min_step"]),
@@ -239,6 +278,7 @@ def _settings(p, low: float, high: float) -> ArclengthSettings:
         max_time_s=math.inf if p["max_time_s"] is None else float(p["max_time_s"]),
         bounds=(low, high),
         rms_state=bool(p["rms_state"]),
+        stations=tuple(float(v) for v in stations),
     )
 
 
@@ -337,16 +377,24 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
             z = next(todo)
             taken.append((len(starts) - 1, parameter, z))
             near = [
-                (j, branch_distance(fmap, b, parameter, z))
+                (j, *_compared(fmap, b, parameter, z, p))
                 for j, b in enumerate(branches)
                 if b.period == 1
             ]
-            j, d = min(near, key=lambda jd: jd[1], default=(-1, math.inf))
-            start.nearest_branch, start.branch_distance = j, d
+            # a branch that holds the orbit first, else the nearest
+            j, d, how, on = min(
+                near, key=lambda c: (not c[3], c[2]), default=(-1, math.inf, "", False)
+            )
+            start.nearest_branch, start.branch_distance, start.distance_from = j, d, how
             directions = (1.0,) if i == 0 else (1.0, -1.0)
-            if d <= reach_tol:
-                reason = (f"within {d:.2g} of branch {j} at this mubar (interpolated between "
-                          f"its points; reach_tol {reach_tol:g})")  # fmt: skip
+            if on:
+                reason = (
+                    f"within {d:.2g} of branch {j}'s own orbit converged at this mubar "
+                    f"(station_tol {float(p['station_tol']):g})"
+                    if how == STATION
+                    else f"within {d:.2g} of branch {j} at this mubar (interpolated between "
+                    f"its points; reach_tol {reach_tol:g})"
+                )
                 if stopped_at.get(j) != mubars[i]:
                     start.status, start.reason = REACHED, reason
                     say(f"{tag}: {start.reason}")
@@ -362,7 +410,8 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
                 way = "up" if direction > 0 else "down"
                 say(f"{tag}: following {way} within mubar {low:.6g}-{high:.6g} "
                     f"(multipliers {start.multipliers})")  # fmt: skip
-                got = follow(scene, z, mubars[i], mubars[0], direction, _settings(p, low, high))
+                settings = _settings(p, low, high, stations=mubars)
+                got = follow(scene, z, mubars[i], mubars[0], direction, settings)
                 for b in got:
                     if b.origin == "start":
                         b.origin = f"mubar {mubars[i]:.6g}, {way}"
@@ -389,9 +438,9 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
     # (a branch followed later can pass an orbit that an earlier one took)
     grid_orbits = [
         [
-            (k, d)
+            (k, c[0])
             for k, at, z in taken
-            if b.period == 1 and (d := branch_distance(fmap, b, at, z)) <= reach_tol
+            if b.period == 1 and (c := _compared(fmap, b, at, z, p))[2]
         ]
         for b in branches
     ]
@@ -399,7 +448,7 @@ def follow_column(cycle_files, params: dict[str, Any], progress=None, follow=Non
         "mubars": mubars,
         "sigma": sigmas.pop(),
         "scene": first_scene,
-        "settings": _settings(p, *row_bounds(p, mubars, 0, lead=True)),
+        "settings": _settings(p, *row_bounds(p, mubars, 0, lead=True), stations=mubars),
         "grid_orbits": grid_orbits,
     }
     return starts, branches, info
@@ -443,10 +492,13 @@ def grid_branches_dataset(
     start of each branch), ``branch_rows`` (grid rows within its mubar range),
     ``branch_grid_orbits`` (the followed grid orbits it passes, from
     ``grid_orbits``: per branch ``(start, distance)`` pairs, as
-    ``"mubar/cycle (distance)"`` text) and, per start (dimension ``start``: a grid
+    ``"mubar/cycle (distance)"`` text), ``station_mubar`` and ``station_row`` per
+    station (a branch's orbit converged at a grid row it passed) and, per start
+    (dimension ``start``: a grid
     row's period-1 orbit),
     ``start_cycle``, ``start_row``, ``start_mubar``, ``start_nearest_branch``,
-    ``start_branch_distance`` (NaN: no branch before it), ``start_status``,
+    ``start_branch_distance`` (NaN: no branch before it), ``start_distance_from``,
+    ``start_status``,
     ``start_reason``, ``start_residual``, ``start_max_turning_angle``,
     ``start_multipliers``.
     """
@@ -463,6 +515,15 @@ def grid_branches_dataset(
     ds = branches_dataset(branches, "log_mubar_ratio", out, settings=settings)
     ds["mubar"] = ("point", first * np.exp(ds["log_mubar_ratio"].values))
     ds["mubar"].attrs["long_name"] = "mubar of the point"
+    station_mubar = first * np.exp(ds["station_log_mubar_ratio"].values)
+    ds["station_mubar"] = ("station", station_mubar)
+    ds["station_mubar"].attrs["long_name"] = "mubar of the station (a grid row)"
+    rows = np.asarray(mubars, dtype=np.float64)
+    ds["station_row"] = (
+        "station",
+        np.array([int(np.argmin(np.abs(np.log(rows / m)))) for m in station_mubar], np.int32),
+    )
+    ds["station_row"].attrs["long_name"] = "grid row of the station (0: the smallest mubar)"
     for name, var in (
         ("bifurcation_mubar", "bifurcation_parameter"),
         ("bifurcation_mubar_low", "bifurcation_low"),
@@ -498,14 +559,15 @@ def grid_branches_dataset(
         "start_mubar": (np.float64, "mubar of the orbit's row"),
         "start_nearest_branch": (np.int32, "branch followed before it nearest at its mubar"),
         "start_branch_distance": (np.float64, "relative distance of that branch there"),
+        "start_distance_from": (str, "station (the branch's orbit at this mubar) or interpolated"),
         "start_status": (str, "followed, or why not"),
         "start_reason": (str, "the status with its numbers"),
         "start_residual": (np.float64, "relative residual of the converged orbit"),
         "start_max_turning_angle": (np.float64, "largest |turning angle| of the orbit [rad]"),
         "start_multipliers": (str, "its Floquet multipliers from the cycle search"),
     }
-    fields = ("cycle", "row", "mubar", "nearest_branch", "branch_distance", "status", "reason",
-              "residual", "max_turning_angle", "multipliers")  # fmt: skip
+    fields = ("cycle", "row", "mubar", "nearest_branch", "branch_distance", "distance_from",
+              "status", "reason", "residual", "max_turning_angle", "multipliers")  # fmt: skip
     for (name, (dtype, text)), field in zip(columns.items(), fields, strict=True):
         values = np.array([getattr(s, field) for s in starts], dtype=dtype)
         if dtype is np.float64:
@@ -514,7 +576,7 @@ def grid_branches_dataset(
         ds[name].attrs["long_name"] = text
     ds = ds.assign_coords(start=np.arange(len(starts)))
     for name in ("mubar", "bifurcation_mubar", "bifurcation_mubar_low", "bifurcation_mubar_high",
-                 "start_mubar"):  # fmt: skip
+                 "start_mubar", "station_mubar"):  # fmt: skip
         ds[name].attrs["units"] = "1"
     ds.attrs["title"] = "filsim branches of the period-1 orbits of a sigma column"
     ds.attrs["summary"] = (

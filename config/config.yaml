@@ -277,15 +277,19 @@ cycles:
   branches:               # results/branches/sigma{sigma}.nc: the period-1 orbits converged in a
                           # column followed along it by pseudo-arclength in ln mubar: those of
                           # its lowest row with one up through it, those of later rows that no
-                          # branch passes one row down and up (rows_around 1; reach_tol 5e-3),
-                          # the straight fixed point skipped (a family over the orientation,
-                          # where the arclength system is singular). Each point
-                          # takes the dense Jacobian of its segments (2N - 2 = 510 tangent
-                          # directions): rodas4's tangent costs 0.54 s of CPU per direction and
-                          # period at mubar 3.35e4, rtol 1e-10, the NDF's 6 ms (32 at once)
-    jvp_integrator: ndf   # products and dense Jacobians from the NDF's tangent (residuals from
-                          # rodas4's map): a branch's first point at mubar 4.47e4 took 10.3 s of
-                          # CPU against 479 s with rodas4's tangent, the next ones about 12 s
+                          # branch passes one row down and up (rows_around 1), the straight
+                          # fixed point skipped (a family over the orientation, where the
+                          # arclength system is singular). Every branch is converged at each
+                          # row it passes (a station); a row's orbit within station_tol 1e-3 of
+                          # it there is on that branch. Each point takes the dense Jacobian of
+                          # its segments (2N - 2 = 510 tangent directions): rodas4's tangent
+                          # costs 0.54 s of CPU per direction and period at mubar 3.35e4, rtol
+                          # 1e-10, the NDF's 6 ms (32 at once)
+    map_integrator: ndf   # residuals, products and multipliers from the NDF with its steps
+                          # frozen (one book of anchors over mubar, re-anchored at each point),
+                          # as in the search: at sigma 1, mubar 9.57e5 it took 11 points in 238 s
+                          # where rodas4's residuals with the NDF's products took 407 s, along
+                          # the same branch (docs/orbits.md, "Branches")
     steps_per_period: 4   # shooting points T/4 apart, as in the search
     n_shoot: 4
     step: 0.02            # in ln mubar: 2 % of mubar, growing to max_step after easy steps
@@ -293,8 +297,7 @@ cycles:
     locate_tol: 1.0e-3    # bisection of a bifurcation (arclength)
     switch_doublings: 1   # follow the doubled branch of a period doubling
     max_time_s: 600       # per branch: from a later row a branch mostly ends at its bounds within
-                          # this; above mubar 6e5 the corrector stalls at rodas4's noise (1-4
-                          # points in 600 s), so a bound keeps the column at 7-25 branches x 10 min
+                          # this; a bound keeps the column at 7-25 branches x 10 min
     rms_state: true       # the orbit's part of a step by its RMS over the 4 x 510 unknowns: in
                           # the Euclidean norm steps of 0.03 moved mubar by 0.1 % each at sigma
                           # 0.75, mubar 9.57e4 (|dz / d ln mubar| about 30); max_turn bounds the

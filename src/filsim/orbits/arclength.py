@@ -327,7 +327,7 @@ class _Follower:
             self._jacobians.pop(next(iter(self._jacobians)))
         self._jacobians[id(point)] = (point, jac)
 
-    def _preconditioned(self, residual, jvp, point, normal):
+    def _preconditioned(self, jvp, point, normal):
         """``linear_model`` of the Newton solver: GMRES on ``J M^-1``, right-preconditioned
         by the LU of ``M = [F_X F_p; normal^T]`` at ``point`` (a recorded point near the
         solution), or None without one. Unpreconditioned, GMRES on the bordered
@@ -369,7 +369,7 @@ class _Follower:
         def jvp(y, v):
             return np.concatenate([eq.jvp(y, v), [normal @ v]])
 
-        model = self._preconditioned(residual, jvp, near, normal)
+        model = self._preconditioned(jvp, near, normal)
 
         def solve(y_start, iterations):
             # the tolerance is relative to |(X, p)|, not to the weighted |Y|: Newton stops

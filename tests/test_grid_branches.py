@@ -379,14 +379,17 @@ def test_dataset_and_figure_of_branches_in_log_parameter(tmp_path):
         r = 2.8 * math.exp(log_ratio)
         return IteratedMap(lambda x: r * x * (1.0 - x), lambda x, v: r * (1.0 - 2.0 * x) * v)
 
-    settings = ArclengthSettings(bounds=(-0.1, math.log(3.3 / 2.8)), locate_tol=1e-6)
+    settings = ArclengthSettings(
+        bounds=(-0.1, math.log(3.3 / 2.8)), locate_tol=1e-6,
+        stations=(math.log(2.9 / 2.8), math.log(3.2 / 2.8)),
+    )  # fmt: skip
     branches = follow_branches(logistic, np.array([0.6]), 1, 0.0, settings=settings,
                                switch_doublings=1)  # fmt: skip
     assert [b.period for b in branches] == [1, 2]
     starts = [Start(cycle=0, status=FOLLOWED, reason="", branches=[0, 1], mubar=2.8),
               Start(cycle=1, status=STRAIGHT, reason="a reason", mubar=2.8),
               Start(cycle=0, status=REACHED, reason="on branch 0", row=1, mubar=3.0)]  # fmt: skip
-    grid = [2.8, 3.0, 3.2, 3.4]
+    grid = [2.8, 2.9, 3.2, 3.4]
     ds = grid_branches_dataset(starts, branches, grid, 1.0, {"title": "t"})
     write_dataset(ds, tmp_path / "b.nc")
     back = read_dataset(tmp_path / "b.nc")
@@ -424,6 +427,11 @@ def test_dataset_and_figure_of_branches_in_log_parameter(tmp_path):
     assert 0.0 < float(first["stable_points"]) < 1.0
     assert first["end"] == branches[0].message and skipped["end"] == "a reason"
     assert reached["end"] == "on branch 0"
+    # the stations at the rows 2.9 and 3.2: the fixed point's multiplier 2 - r, the
+    # 2-cycle's 4 + 2r - r^2 (0.16 at 3.2)
+    assert first["stations"] == "2.9 (stable); 3.2 (1 unstable)"
+    assert doubled["stations"] == "3.2 (stable)"
+    assert list(back["station_row"].values) == [1, 2, 2]
     assert (tmp_path / "summary.csv").read_text().startswith("sigma,start_mubar,start,status")
     theta = xr.Dataset({"theta": (("mubar", "sample"), np.zeros((2, 3)))},
                        coords={"mubar": [2.9, 3.1]})  # fmt: skip

@@ -519,11 +519,11 @@ def grid_branches_dataset(
     ds["station_mubar"] = ("station", station_mubar)
     ds["station_mubar"].attrs["long_name"] = "mubar of the station (a grid row)"
     rows = np.asarray(mubars, dtype=np.float64)
-    ds["station_row"] = (
-        "station",
-        np.array([int(np.argmin(np.abs(np.log(rows / m)))) for m in station_mubar], np.int32),
+    at_row = [np.flatnonzero(np.abs(np.log(rows / m)) <= 1e-9) for m in station_mubar]
+    ds["station_row"] = ("station", np.array([k[0] if k.size else -1 for k in at_row], np.int32))
+    ds["station_row"].attrs["long_name"] = (
+        "grid row of the station (0: the smallest mubar; -1: none)"
     )
-    ds["station_row"].attrs["long_name"] = "grid row of the station (0: the smallest mubar)"
     for name, var in (
         ("bifurcation_mubar", "bifurcation_parameter"),
         ("bifurcation_mubar_low", "bifurcation_low"),

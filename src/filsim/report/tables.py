@@ -491,8 +491,23 @@ def write_work_precision_table(bench_path, csv_path, md_path, targets=(1e-6, 1e-
 
 BRANCH_SUMMARY_FIELDS = (
     "sigma", "start_mubar", "start", "status", "branch", "period", "origin", "points",
-    "mubar_low", "mubar_high", "rows", "grid_orbits", "stable_points", "bifurcations", "end",
+    "mubar_low", "mubar_high", "rows", "grid_orbits", "stations", "stable_points",
+    "bifurcations", "end",
 )  # fmt: skip
+
+
+def _stations_text(ds, b: int) -> str:
+    """The branch's orbits converged at grid rows: ``mubar (stable | n unstable)``."""
+    if "station_branch" not in ds or not ds.sizes.get("station", 0):
+        return ""
+    mine = np.flatnonzero(ds["station_branch"].values == b)
+    return "; ".join(
+        f"{float(ds['station_mubar'].values[k]):.4g} ("
+        + ("stable" if int(ds["station_n_unstable"].values[k]) == 0
+           else f"{int(ds['station_n_unstable'].values[k])} unstable")
+        + ")"
+        for k in mine
+    )  # fmt: skip
 
 
 def branch_summary_rows(branch_files) -> list[dict]:
@@ -504,7 +519,8 @@ def branch_summary_rows(branch_files) -> list[dict]:
     start's mubar and direction, or the period doubling it was switched from), its
     points, the mubar range it covered, the grid rows within that range (``rows``
     of the column's rows), the grid's followed orbits it passes (``grid_orbits``,
-    mubar/cycle with the relative distance), the fraction of its points that are stable, every
+    mubar/cycle with the relative distance), its orbits converged at the grid rows it
+    passed with their stability (``stations``), the fraction of its points that are stable, every
     bifurcation on it (kind, mubar, critical multiplier) and why it ended. A start
     not followed (the straight fixed point, a duplicate, an orbit on an earlier
     branch, no period-1 orbit in the column) has its reason as ``end``.
@@ -568,6 +584,7 @@ def branch_summary_rows(branch_files) -> list[dict]:
                             if "branch_grid_orbits" in ds
                             else ""
                         ),
+                        "stations": _stations_text(ds, b),
                         "stable_points": f"{stable.mean():.2f}" if stable.size else "",
                         "bifurcations": "; ".join(named),
                         "end": str(ds["branch_message"].values[b]),

@@ -321,6 +321,7 @@ class _Follower:
         # the dense [F_X F_p] of the last few recorded points, by id (with the point,
         # which keeps the id taken): the corrector's preconditioner from them
         self._jacobians: dict[int, tuple[BranchPoint, np.ndarray]] = {}
+        self.predictor_iter = 0  # Newton iterations of the last corrector's first solve
 
     def _keep_jacobian(self, point: BranchPoint, jac: np.ndarray) -> None:
         while len(self._jacobians) >= KEPT_JACOBIANS:
@@ -390,7 +391,7 @@ class _Follower:
         # again from it until then), as in the search (filsim.orbits.shooting)
         anchored = eq.reanchor(y_pred)
         res = solve(y_pred, self.settings.max_iter)
-        n_iter = res.n_iter
+        n_iter = self.predictor_iter = res.n_iter
         if anchored and res.success and self.settings.reanchor_rounds > 0:
             for _ in range(self.settings.reanchor_rounds):
                 eq.reanchor(res.x)
@@ -541,6 +542,9 @@ class _Follower:
                 return branch
             last = branch.points[-1]
             new, why = self.step_from(last, h)
+            # the predictor's solve, not the re-anchoring rounds, says how good the step
+            # was (taken before a bisection or a station solves again)
+            easy = self.predictor_iter <= cfg.easy_iter
             if new is None:
                 branch.failures.append((last.arclength + h, why))
                 h *= 0.5
@@ -571,7 +575,7 @@ class _Follower:
             if not low <= new.parameter <= high:
                 branch.message = f"left the bounds at lambda = {new.parameter:.10g}"
                 return branch
-            if new.n_iter <= cfg.easy_iter:
+            if easy:
                 h = min(h * cfg.growth, cfg.max_step)
         branch.message = f"{cfg.max_points} points"
         return branch

@@ -415,7 +415,8 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
     Left: the orbit measure (Theta at the first period end) against mubar, a
     line per branch and a marker per point coloured by how many Floquet
     multipliers lie outside the unit circle (0: stable), the bifurcations
-    marked and named, the grid's rows dotted, over fig. 4's Theta at period
+    marked and named, the branch's orbits converged at the grid rows it passed
+    (stations) as open diamonds, the grid's rows dotted, over fig. 4's Theta at period
     ends (``theta``, grey) where given. Right: the moduli of the three leading
     multipliers. The starts that were not followed are listed with their
     reason.
@@ -451,6 +452,11 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
         # where each followed orbit of the grid starts: a column holds several branches
         ax.plot(mubar[firsts], measure[firsts], "s", ms=7, mfc="none", mec="k", mew=1.0,
                 zorder=4, label="start (an orbit of the grid)")  # fmt: skip
+    if branches.sizes.get("station", 0) and "station_mubar" in branches:
+        # the branch's own orbits at the grid rows, against which a row's orbits are judged
+        ax.scatter(branches["station_mubar"].values, branches["station_measure"].values,
+                   marker="d", s=46, facecolors="none", edgecolors="tab:green", linewidths=1.1,
+                   zorder=4, label="the branch converged at a grid row")  # fmt: skip
     for n_out in np.unique(unstable):
         colour, text = styles.get(int(n_out), ("tab:red", ">= 2 unstable multipliers"))
         sel = unstable >= 2 if n_out >= 2 else unstable == n_out

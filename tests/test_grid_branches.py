@@ -438,8 +438,11 @@ def test_dataset_and_figure_of_branches_in_log_parameter(tmp_path):
     fig = branch_figure(back, theta)
     ax = fig.axes[0]
     drawn = sum(len(c.get_offsets()) for c in ax.collections)
-    # every point once by stability, the 6 theta samples, one marker per bifurcation
-    assert drawn == back.sizes["point"] + 6 + back.sizes["bifurcation"]
+    # every point once by stability, the 6 theta samples, one marker per bifurcation and
+    # one per station
+    stations = back.sizes["station"]
+    assert drawn == back.sizes["point"] + 6 + back.sizes["bifurcation"] + stations
+    assert "the branch converged at a grid row" in ax.get_legend_handles_labels()[1]
     labels = ax.get_legend_handles_labels()[1]
     assert "stable" in labels and "1 unstable multiplier" in labels
     # one start marker: the doubled branch leaves the first, it starts at no grid orbit

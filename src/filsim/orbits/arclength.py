@@ -48,6 +48,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -328,16 +329,23 @@ class _Follower:
             self._jacobians.pop(next(iter(self._jacobians)))
         self._jacobians[id(point)] = (point, jac)
 
-    def _preconditioned(self, jvp, point, normal):
+    def _preconditioned(self, jvp, point, normal, jacobian=None):
         """``linear_model`` of the Newton solver: GMRES on ``J M^-1``, right-preconditioned
         by the LU of ``M = [F_X F_p; normal^T]`` at ``point`` (a recorded point near the
         solution), or None without one. Unpreconditioned, GMRES on the bordered
         multiple-shooting system took its full 100 dimensions at every iteration at
         sigma 1, mubar 9.57e5 and Newton stalled at |F| 1e-5."""
-        kept = self._jacobians.get(id(point)) if point is not None else None
-        if kept is None or kept[0] is not point:
-            return None
-        lu = scipy.linalg.lu_factor(np.vstack([kept[1], normal[None, :]]), check_finite=False)
+        if jacobian is None:
+            kept = self._jacobians.get(id(point)) if point is not None else None
+            if kept is None or kept[0] is not point:
+                return None
+            jacobian = kept[1]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+            lu = scipy.linalg.lu_factor(np.vstack([jacobian, normal[None, :]]), check_finite=False)
+        pivots = np.abs(np.diag(lu[0]))
+        if not np.all(np.isfinite(lu[0])) or pivots.min() <= 1e-13 * pivots.max():
+            return None  # singular (a bifurcation): GMRES on the bare system
 
         def linear_model(y, fy):
             directions = []
@@ -359,9 +367,10 @@ class _Follower:
 
         return linear_model
 
-    def correct(self, y_pred, normal, near: BranchPoint | None = None):
+    def correct(self, y_pred, normal, near: BranchPoint | None = None, jacobian=None):
         """Solve ``F = 0`` on the hyperplane through ``y_pred`` normal to ``normal``
-        (preconditioned by the Jacobian of the recorded point ``near``, if kept)."""
+        (preconditioned by ``jacobian``, a dense ``[F_X F_p]`` near the solution, or by
+        that of the recorded point ``near``, if kept)."""
         eq = self.eq
 
         def residual(y):
@@ -370,7 +379,7 @@ class _Follower:
         def jvp(y, v):
             return np.concatenate([eq.jvp(y, v), [normal @ v]])
 
-        model = self._preconditioned(jvp, near, normal)
+        model = self._preconditioned(jvp, near, normal, jacobian)
 
         def solve(y_start, iterations):
             # the tolerance is relative to |(X, p)|, not to the weighted |Y|: Newton stops
@@ -727,7 +736,14 @@ def _switch(map_at, branch, bif, index, scale, settings, measure, say, amplitude
             return doubled
         # `amplitude` displaces X (unweighted), as without rms_state
         y_pred = base + amplitude * eq.weight * direction
-        res = follower.correct(y_pred, direction)
+        # the solves' preconditioner: the doubled system's Jacobian at the displaced point
+        # (at the flip itself it is singular: the period-p branch and the doubled one
+        # cross there); unpreconditioned, a switch at sigma 0.75 took over 12 min
+        try:
+            jacobian = eq.jacobian(y_pred, eq.segment_jacobians(y_pred))
+        except MAP_ERRORS:
+            jacobian = None
+        res = follower.correct(y_pred, direction, jacobian=jacobian)
         new = None
         if res.success:
             try:

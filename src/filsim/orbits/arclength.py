@@ -12,7 +12,10 @@ the second equation putting it on the hyperplane normal to the unit tangent
 ``t`` of the branch at the last point ``Y_k``, a distance ``h`` along it (Keller's
 pseudo-arclength). The bordered matrix ``[F_X F_p; t^T]`` stays regular at a
 fold, so the branch turns round it. The corrector is
-:func:`~filsim.orbits.newton.newton_krylov_hookstep`; the tangent of each point
+:func:`~filsim.orbits.newton.newton_krylov_hookstep`, its GMRES
+right-preconditioned by the LU of the last point's bordered matrix (the
+filament's shooting systems at large mubar are out of GMRES's reach without
+it); the tangent of each point
 solves ``[F_X F_p; t_k^T] t = e_last`` (so it keeps the orientation of the last
 one) with the dense Jacobians of the segments, whose product is the monodromy
 matrix ``DP^p`` whose eigenvalues are the Floquet multipliers.
@@ -36,6 +39,11 @@ crossing of a multiplier lies between their parameters; a fold's parameter
 ``lambda*`` is the extremum of ``lambda(s)``, above both ends (for a maximum) and
 below ``lambda_end + |d lambda / ds| Delta s`` from either end (``|d lambda / ds|``
 being monotone across a simple fold), a bracket of width ``O(Delta s^2)``.
+
+Stations (``ArclengthSettings.stations``) are parameters at which the branch's
+orbit is converged as well, the parameter fixed, each time a step passes one:
+a grid's rows, so that the orbits found there can be compared with the
+branch's own.
 
 A period doubling is switched to by starting the period-``2p`` equations at the
 located point displaced along the eigenvector ``v`` of the multiplier -1 (the

@@ -33,6 +33,7 @@ from filsim.orbits.grid_branches import (
     follow_column,
     row_bounds,
     row_starts,
+    station_distance,
 )
 from filsim.orbits.maps import ShapeMap
 from filsim.orbits.search import cycles_dataset
@@ -260,6 +261,12 @@ def test_a_rows_orbit_is_on_a_branch_by_the_branchs_own_orbit_at_that_row(tmp_pa
         assert list(ds["station_row"].values) == [1, 0]
         assert ds["station_mubar"].values == pytest.approx([grid[1], grid[0]], rel=1e-12)
         assert list(ds["start_distance_from"].values) == ["", STATION]
+        # a branch's start counts as its orbit at the start's row, beside its stations
+        fmap = ShapeMap(Scene.from_dict(SCENE))
+        at_row = math.log(grid[1] / grid[0])
+        start_z = branches[1].points[0].orbit[0]
+        assert station_distance(fmap, branches[1], at_row, start_z) == 0.0
+        assert math.isinf(station_distance(fmap, branches[1], 0.5 * at_row, start_z))
     else:
         assert starts[1].status == REACHED and starts[1].distance_from == INTERPOLATED
         assert "interpolated" in starts[1].reason

@@ -245,10 +245,11 @@ def branch_distance(fmap: ShapeMap, branch: Branch, parameter: float, z) -> floa
 
 def station_distance(fmap: ShapeMap, branch: Branch, parameter: float, z) -> float:
     """Relative distance of ``z`` from the nearest of ``branch``'s orbits converged at
-    ``parameter`` (its stations there), ``inf`` without one."""
+    ``parameter`` (its stations there, and its start if it started there), ``inf``
+    without one."""
     near = [
         _distance(fmap, z, st.orbit[0])
-        for st in branch.stations
+        for st in [*branch.stations, *branch.points[:1]]
         if abs(st.parameter - parameter) <= 1e-9 * max(1.0, abs(parameter))
     ]
     return min(near, default=math.inf)

@@ -457,7 +457,8 @@ def branch_figure(branches: xr.Dataset, theta: xr.Dataset | None = None):
         ax.scatter(branches["station_mubar"].values, branches["station_measure"].values,
                    marker="d", s=46, facecolors="none", edgecolors="tab:green", linewidths=1.1,
                    zorder=4, label="the branch converged at a grid row")  # fmt: skip
-    for n_out in np.unique(unstable):
+    # one class for 2 and more unstable multipliers (each count drawn once)
+    for n_out in np.unique(np.minimum(unstable, 2)):
         colour, text = styles.get(int(n_out), ("tab:red", ">= 2 unstable multipliers"))
         sel = unstable >= 2 if n_out >= 2 else unstable == n_out
         ax.scatter(mubar[sel], measure[sel], s=14, c=colour, zorder=3, label=text)

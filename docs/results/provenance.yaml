@@ -1,11 +1,11 @@
 filsim_version: 0.1.0
-git_revision: 15f457d90c750ec60a641dfdade99e9fff3ea0fc
+git_revision: 6e4e8e76297e121eb6c6b51841f79858c20f11dc
 python_version: 3.11.7
 numpy_version: 2.4.6
 numba_version: 0.68.1
 scipy_version: 1.17.1
 xarray_version: 2026.9.0
-created_utc: '2026-12-18T21:01:39+00:00'
+created_utc: '2026-12-25T14:27:46+00:00'
 host: vm
 configfiles:
 - config/config.yaml
@@ -26,7 +26,7 @@ tables:
   drag_comparison:
     title: Phases with local and with Rotne-Prager drag
     source: results/tables/drag_comparison.csv
-    sha256: 3edf9da9d99173aa496dcf93efc818769c577c04006b6f972de21be254df1d89
+    sha256: 7bb9d09b74afa2521785752ed563923eb4976020ad24cad028ff5c2894d14a54
     rows: 1
   table2_cycles:
     title: 'Table II: periods of the converged cycles of the stroboscopic map'
@@ -41,7 +41,7 @@ tables:
   table2_entries:
     title: Table II entry by entry, each with its class and evidence
     source: results/tables/table2_entries.csv
-    sha256: 8245ead8927e706f6da2f4e3f4ce0e2a21d71294766efff857e30c46302d56ea
+    sha256: 5c8fa0f01b30f14c32c78b29d4bca42586a2ca2505a7c371638e57bac3cf5acc
     rows: 3
   table2_vs_paper:
     title: Table II against the paper's, cell by cell
@@ -64,22 +64,22 @@ tables:
     title: 'What an error costs: the cheapest time per period within an error of 1e-6
       and 1e-9'
     source: results/tables/work_precision_summary.csv
-    sha256: 6382fe4bbd631b854408f5fe354154dec9d423f1a7a803a079713832c7a6c434
+    sha256: 9854f6d84ec3fce7ab902150caeda932030635e0d136af0bca6e8325a55e26e9
     rows: 24
   step_profile:
     title: 'Where an implicit step''s time goes: each kernel alone against one period'
     source: results/tables/step_profile.csv
-    sha256: a9be957b2ebca6761caed744d0c06231586b513a131220f336741c5f563c4e6b
+    sha256: c572dcc5895a1e2125f66382c98195b50baba27174a233d0d5bb13f8cf1d6a8d
     rows: 10
   branch_summary:
     title: 'Branches: the period-1 orbits of each column followed along it'
     source: results/tables/branch_summary.csv
-    sha256: c2204889f55c9a6703c89bdfb73a6b7a4cd76d17b43674f8b25d9d832ced5d14
+    sha256: 528092bb1e863f6d3c39f3e2d8574159e73d87515aa85f08a456b66f8500c414
     rows: 1
   claims:
     title: The paper's claims, one by one
     source: results/claims.csv
-    sha256: c3f1eee0aa7dfbb5b41eb04d629ec90bf3cd9e3186bfe8067957afbd874a5eb4
+    sha256: cdb202fd0e6f039ca0b13050ea02205576113ff176c91c37090caf29a3336f97
     rows: 28
 config:
   scene:
@@ -336,7 +336,7 @@ config:
       steps_per_period: 1
     branches:
       max_points: 5
-      jvp_integrator: ndf
+      map_integrator: ndf
       steps_per_period: 4
       n_shoot: 4
       step: 0.02
@@ -353,8 +353,10 @@ config:
       below: 0.5
       above: 0.0
       duplicate_tol: 1.0e-06
+      jvp_integrator: null
       rows_around: 1
       reach_tol: 0.005
+      station_tol: 0.001
     straight:
       orientations: 8
       rtol: 1.0e-12

@@ -328,7 +328,7 @@ class _Follower:
         self.measure = measure
         self.say = say
         # the dense [F_X F_p] of the last few recorded points, by id (with the point,
-        # which keeps the id taken): the corrector's preconditioner from them
+        # which keeps the id taken while it is here): the corrector's preconditioner
         self._jacobians: dict[int, tuple[BranchPoint, np.ndarray]] = {}
         self.predictor_iter = 0  # Newton iterations of the last corrector's first solve
 
@@ -344,10 +344,9 @@ class _Follower:
         multiple-shooting system took its full 100 dimensions at every iteration at
         sigma 1, mubar 9.57e5 and Newton stalled at |F| 1e-5."""
         if jacobian is None:
-            kept = self._jacobians.get(id(point)) if point is not None else None
-            if kept is None or kept[0] is not point:
+            if id(point) not in self._jacobians:
                 return None
-            jacobian = kept[1]
+            jacobian = self._jacobians[id(point)][1]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
             lu = scipy.linalg.lu_factor(np.vstack([jacobian, normal[None, :]]), check_finite=False)
@@ -368,8 +367,8 @@ class _Follower:
                 directions.append(v)
                 return jvp(y, v)
 
-            def lift(c):
-                return np.asarray(directions[: c.size]).T @ c
+            def lift(coefficients):
+                return np.asarray(directions[: coefficients.size]).T @ coefficients
 
             return matvec, fy, lift
 

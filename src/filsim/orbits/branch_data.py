@@ -9,6 +9,45 @@ import numpy as np
 
 from .arclength import Branch
 
+# the variables of one converged orbit on a branch (a point or a station):
+# (name, dtype, value of a BranchPoint, long name); "" names the continuation parameter
+_ORBIT_VARIABLES = (
+    ("arclength", np.float64, lambda p: p.arclength,
+     "pseudo-arclength s along the branch (parameter divided by its scale)"),
+    ("", np.float64, lambda p: p.parameter, "continuation parameter {parameter}"),
+    ("measure", np.float64, lambda p: p.measure, "orbit measure of the branch"),
+    ("residual", np.float64, lambda p: p.residual,
+     "relative residual |F|/|Y| of the orbit equations"),
+    ("n_iter", np.int32, lambda p: p.n_iter, "corrector iterations"),
+    ("stable", np.int8, lambda p: p.stable,
+     "1 if every Floquet multiplier is inside the unit circle"),
+    ("n_unstable", np.int32, lambda p: p.n_unstable, "Floquet multipliers outside the unit circle"),
+    ("minimal_period", np.int32, lambda p: p.minimal_period, "minimal period of the orbit"),
+)  # fmt: skip
+
+
+def _orbit_variables(records, dim, prefix, parameter, n_mult, size, where=""):
+    """``(data, long names)`` of ``records`` ((branch, BranchPoint) pairs) along
+    dimension ``dim``, each name with ``prefix`` and each long name with ``where``."""
+    mult = np.full((len(records), n_mult), np.nan + 0j)
+    state = np.full((len(records), size), np.nan)
+    for i, (_, pt) in enumerate(records):
+        mult[i, : pt.floquet.size] = pt.floquet
+        state[i, : pt.orbit.shape[1]] = pt.orbit[0]
+    data = {f"{dim}_branch": ((dim,), np.array([b for b, _ in records], dtype=np.int32))}
+    meta = {f"{dim}_branch": f"branch the {dim} belongs to"}
+    for name, dtype, get, text in _ORBIT_VARIABLES:
+        key = prefix + (name or parameter)
+        data[key] = ((dim,), np.array([get(pt) for _, pt in records], dtype=dtype))
+        meta[key] = text.format(parameter=parameter) + where
+    data[prefix + "floquet_real"] = ((dim, "multiplier"), mult.real.copy())
+    data[prefix + "floquet_imag"] = ((dim, "multiplier"), mult.imag.copy())
+    data[prefix + "state"] = ((dim, "component"), state)
+    meta[prefix + "floquet_real"] = "Floquet multiplier, real part" + where
+    meta[prefix + "floquet_imag"] = "Floquet multiplier, imaginary part" + where
+    meta[prefix + "state"] = "first orbit point" + where
+    return data, meta
+
 
 def branches_dataset(
     branches: Sequence[Branch], parameter: str, attrs: dict | None = None, *, settings=None
@@ -43,54 +82,15 @@ def branches_dataset(
     stations = [(b, pt) for b, br in enumerate(branches) for pt in br.stations]
     n_mult = max((pt.floquet.size for _, pt in points + stations), default=0)
     size = max((pt.orbit.shape[1] for _, pt in points + stations), default=0)
-
-    def multipliers_and_states(pts):
-        mult = np.full((len(pts), n_mult), np.nan + 0j)
-        state = np.full((len(pts), size), np.nan)
-        for i, (_, pt) in enumerate(pts):
-            mult[i, : pt.floquet.size] = pt.floquet
-            state[i, : pt.orbit.shape[1]] = pt.orbit[0]
-        return mult, state
-
-    mult, state = multipliers_and_states(points)
-    station_mult, station_state = multipliers_and_states(stations)
     offsets = np.cumsum([0] + [len(br.points) for br in branches])
     bifs = [(b, bif) for b, br in enumerate(branches) for bif in br.bifurcations]
-
-    def per_point(get, dtype):
-        return np.array([get(pt) for _, pt in points], dtype=dtype)
-
-    def per_station(get, dtype):
-        return np.array([get(pt) for _, pt in stations], dtype=dtype)
-
-    data = {
-        "point_branch": (("point",), np.array([b for b, _ in points], dtype=np.int32)),
-        "arclength": (("point",), per_point(lambda p: p.arclength, np.float64)),
-        parameter: (("point",), per_point(lambda p: p.parameter, np.float64)),
-        "measure": (("point",), per_point(lambda p: p.measure, np.float64)),
-        "residual": (("point",), per_point(lambda p: p.residual, np.float64)),
-        "n_iter": (("point",), per_point(lambda p: p.n_iter, np.int32)),
-        "stable": (("point",), per_point(lambda p: p.stable, np.int8)),
-        "n_unstable": (("point",), per_point(lambda p: p.n_unstable, np.int32)),
-        "minimal_period": (("point",), per_point(lambda p: p.minimal_period, np.int32)),
-        "floquet_real": (("point", "multiplier"), mult.real.copy()),
-        "floquet_imag": (("point", "multiplier"), mult.imag.copy()),
-        "state": (("point", "component"), state),
-        "station_branch": (("station",), np.array([b for b, _ in stations], dtype=np.int32)),
-        f"station_{parameter}": (("station",), per_station(lambda p: p.parameter, np.float64)),
-        "station_arclength": (("station",), per_station(lambda p: p.arclength, np.float64)),
-        "station_measure": (("station",), per_station(lambda p: p.measure, np.float64)),
-        "station_residual": (("station",), per_station(lambda p: p.residual, np.float64)),
-        "station_n_iter": (("station",), per_station(lambda p: p.n_iter, np.int32)),
-        "station_stable": (("station",), per_station(lambda p: p.stable, np.int8)),
-        "station_n_unstable": (("station",), per_station(lambda p: p.n_unstable, np.int32)),
-        "station_minimal_period": (
-            ("station",),
-            per_station(lambda p: p.minimal_period, np.int32),
-        ),
-        "station_floquet_real": (("station", "multiplier"), station_mult.real.copy()),
-        "station_floquet_imag": (("station", "multiplier"), station_mult.imag.copy()),
-        "station_state": (("station", "component"), station_state),
+    data, meta = _orbit_variables(points, "point", "", parameter, n_mult, size)
+    station_data, station_meta = _orbit_variables(
+        stations, "station", "station_", parameter, n_mult, size, " at the station"
+    )
+    data |= station_data
+    meta |= station_meta
+    data |= {
         "branch_period": (("branch",), np.array([br.period for br in branches], np.int32)),
         "branch_origin": (("branch",), np.array([br.origin for br in branches], dtype=str)),
         "branch_message": (("branch",), np.array([br.message for br in branches], dtype=str)),
@@ -121,31 +121,7 @@ def branches_dataset(
             np.array([f.multiplier.imag for _, f in bifs], dtype=np.float64),
         ),
     }
-    meta = {
-        "point_branch": "branch the point belongs to",
-        "arclength": "pseudo-arclength s along the branch (parameter divided by its scale)",
-        parameter: f"continuation parameter {parameter}",
-        "measure": "orbit measure of the branch",
-        "residual": "relative residual |F|/|Y| of the orbit equations",
-        "n_iter": "corrector iterations",
-        "stable": "1 if every Floquet multiplier is inside the unit circle",
-        "n_unstable": "Floquet multipliers outside the unit circle",
-        "minimal_period": "minimal period of the orbit",
-        "floquet_real": "Floquet multiplier, real part",
-        "floquet_imag": "Floquet multiplier, imaginary part",
-        "state": "first orbit point",
-        "station_branch": "branch the station point belongs to",
-        f"station_{parameter}": f"{parameter} of the station (fixed in its solve)",
-        "station_arclength": "arclength of the station, interpolated in its step",
-        "station_measure": "orbit measure at the station",
-        "station_residual": "relative residual |F|/|Y| at the station",
-        "station_n_iter": "corrector iterations at the station",
-        "station_stable": "1 if every Floquet multiplier at the station is inside the unit circle",
-        "station_n_unstable": "Floquet multipliers outside the unit circle at the station",
-        "station_minimal_period": "minimal period of the orbit at the station",
-        "station_floquet_real": "Floquet multiplier at the station, real part",
-        "station_floquet_imag": "Floquet multiplier at the station, imaginary part",
-        "station_state": "first orbit point at the station",
+    meta |= {
         "branch_period": "period solved for on the branch",
         "branch_origin": "where the branch started",
         "branch_message": "why the branch ended",

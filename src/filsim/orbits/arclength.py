@@ -71,7 +71,7 @@ from .bifurcations import (
     located,
     signatures,
 )
-from .newton import EPS, MAP_ERRORS, newton_krylov_hookstep
+from .newton import EPS, MAP_ERRORS, held_at_own_anchors, newton_krylov_hookstep
 from .shooting import (
     _steps_per_period,
     minimal_period,
@@ -407,21 +407,19 @@ class _Follower:
         # again from it until then), as in the search (filsim.orbits.shooting)
         anchored = eq.reanchor(y_pred)
         res = solve(y_pred, self.settings.max_iter)
-        n_iter = self.predictor_iter = res.n_iter
+        iterations = [res.n_iter]
+        self.predictor_iter = res.n_iter
         if anchored and res.success and self.settings.reanchor_rounds > 0:
-            for _ in range(self.settings.reanchor_rounds):
-                eq.reanchor(res.x)
-                res = solve(res.x, max(self.settings.max_iter - n_iter, 4))
-                n_iter += res.n_iter
-                if not res.success or res.n_iter == 0:
-                    break
-            if res.success and res.n_iter > 0:
-                res = dataclasses.replace(
-                    res, success=False, message=f"{res.message}; but not with the steps "
-                    f"recorded at its own point after {self.settings.reanchor_rounds} rounds",
-                )  # fmt: skip
+
+            def resolve(y):
+                eq.reanchor(y)
+                again = solve(y, max(self.settings.max_iter - sum(iterations), 4))
+                iterations.append(again.n_iter)
+                return again
+
+            res = held_at_own_anchors(resolve, res, self.settings.reanchor_rounds, "its own point")
         plain = res.residual_norm / max(eq.plain_norm(res.x), 1e-300)
-        return dataclasses.replace(res, relative_residual=plain, n_iter=n_iter)
+        return dataclasses.replace(res, relative_residual=plain, n_iter=sum(iterations))
 
     def record(self, y, previous_tangent, arclength, residual, n_iter) -> BranchPoint:
         eq = self.eq

@@ -9,6 +9,7 @@ turns a map into ``F``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -431,3 +432,28 @@ def newton_krylov_hookstep(
                 f"(radius {delta:.3g})",
                 fx,
             )
+
+
+def held_at_own_anchors(
+    resolve: Callable[[np.ndarray], NewtonResult], res: NewtonResult, rounds: int, points: str
+) -> NewtonResult:
+    """A solution of an anchored map (frozen steps) that holds at its own anchors.
+
+    ``res`` was converged with the steps recorded at earlier states; ``resolve(x)``
+    solves again from ``x`` with the steps recorded at ``x``. The solution counts once
+    such a solve needs no iteration; after ``rounds`` solves that still iterate, the
+    last is returned as failed, saying so (``points``: what was re-anchored, e.g. "its
+    own points").
+    """
+    for _ in range(rounds):
+        res = resolve(res.x)
+        if not res.success or res.n_iter == 0:
+            return res
+    if res.success and res.n_iter > 0:
+        res = dataclasses.replace(
+            res,
+            success=False,
+            message=f"{res.message}; but not with the steps recorded at {points} after "
+            f"{rounds} rounds",
+        )
+    return res

@@ -14,7 +14,6 @@ N <= 32).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -22,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .newton import MAP_ERRORS, newton_krylov_hookstep
+from .newton import MAP_ERRORS, held_at_own_anchors, newton_krylov_hookstep
 
 # ==========================================================================
 # periodic orbits
@@ -485,19 +484,14 @@ def periodic_orbit(
         # once the schedules recorded at its own points (the NDF's own adaptive steps)
         # hold it within tol without another iteration; solved again from it until then
         if getattr(fmap, "anchored", False) and res.success:
-            for _ in range(REANCHOR_ROUNDS):
+
+            def resolve(x):
                 used = sum(r.n_iter for r in stages)
-                res = solve(fmap, res.x, tol, max(max_iter - used, 4), trust_radius, jvp_map)
-                stages.append(res)
-                if not res.success or res.n_iter == 0:
-                    break
-            if res.success and res.n_iter > 0:
-                res = dataclasses.replace(
-                    res,
-                    success=False,
-                    message=f"{res.message}; but not with the steps recorded at its own "
-                    f"points after {REANCHOR_ROUNDS} rounds",
-                )
+                again = solve(fmap, x, tol, max(max_iter - used, 4), trust_radius, jvp_map)
+                stages.append(again)
+                return again
+
+            res = held_at_own_anchors(resolve, res, REANCHOR_ROUNDS, "its own points")
     shoot = res.x.reshape(m, size)
     history = tuple(h for r in stages for h in r.history)
     common = dict(
